@@ -1,0 +1,16 @@
+# Defines the imported target hlmpc_ipopt (IPOPT through pkg-config) when IPOPT is installed,
+# and sets HLMPC_HAVE_IPOPT accordingly. IPOPT is optional: nothing else depends on it.
+set(HLMPC_HAVE_IPOPT OFF)
+if(HLMPC_WITH_IPOPT)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(IPOPT QUIET IMPORTED_TARGET ipopt)
+    if(IPOPT_FOUND)
+      set(HLMPC_HAVE_IPOPT ON)
+      add_library(hlmpc_ipopt INTERFACE)
+      target_link_libraries(hlmpc_ipopt INTERFACE hlmpc PkgConfig::IPOPT)
+      target_compile_definitions(hlmpc_ipopt INTERFACE HLMPC_HAVE_IPOPT=1)
+    endif()
+  endif()
+endif()
+message(STATUS "hlmpc: IPOPT back end ${HLMPC_HAVE_IPOPT}")

@@ -1,0 +1,143 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "hlmpc/hlmpc.hpp"
+#include "hlmpc/testing/check_model.hpp"
+
+namespace {
+
+template <class M>
+struct RandomPoint {
+  hlmpc::State<M> x;
+  hlmpc::Input<M> u;
+};
+
+// States inside each model's domain: any heading, moderate lateral motion, speeds from min_speed
+// to 30 m/s.
+template <class M>
+RandomPoint<M> random_point(std::mt19937_64& rng, double min_speed) {
+  std::uniform_real_distribution<double> pos(-100, 100), heading(-3.1, 3.1), speed(min_speed, 30),
+      lateral(-2, 2), yaw_rate(-1, 1), accel(-6, 3), steer(-0.6, 0.6);
+  RandomPoint<M> p;
+  p.x(0) = pos(rng);
+  p.x(1) = pos(rng);
+  p.x(2) = heading(rng);
+  p.x(3) = speed(rng);
+  if constexpr (M::nx == 6) {
+    p.x(4) = lateral(rng);
+    p.x(5) = yaw_rate(rng);
+  }
+  p.u << accel(rng), steer(rng);
+  return p;
+}
+
+hlmpc::DynamicBicycle rk4_bicycle() {
+  return hlmpc::DynamicBicycle({}, hlmpc::DynamicBicycle::Integrator::rk4);
+}
+
+// The RK4 rate form is explicit: below about 3 m/s its stiff lateral modes (rate (k_f + k_r) / (m
+// v_x)) leave RK4's stability region at dt = 0.1 s, 4 sub-steps. That is its domain.
+struct DynamicRk4 : hlmpc::DynamicBicycle {
+  DynamicRk4() : hlmpc::DynamicBicycle({}, Integrator::rk4) {}
+  static constexpr double min_speed = 3.0;
+};
+
+template <class M>
+constexpr double min_speed() {
+  if constexpr (requires { M::min_speed; }) return M::min_speed;
+  return 0.5;
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("conformance: analytic Jacobians, finite outputs", M, hlmpc::DynamicBicycle,
+                   DynamicRk4, hlmpc::KinematicBicycle) {
+  static_assert(hlmpc::VehicleModel<M>);
+  const M model;
+  std::mt19937_64 rng(7);
+  double worst_fd = 0, worst_ad = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const auto p = random_point<M>(rng, min_speed<M>());
+    const auto next = model.step(p.x, p.u, 0.1);
+    REQUIRE(next.allFinite());
+    worst_fd = std::max(worst_fd,
+                        hlmpc::testing::jacobian_error_vs_central_differences(model, p.x, p.u, 0.1));
+    worst_ad = std::max(worst_ad, hlmpc::testing::jacobian_error_vs_autodiff(model, p.x, p.u, 0.1));
+  }
+  CHECK(worst_fd < 1e-6);
+  CHECK(worst_ad < 1e-10);
+}
+
+TEST_CASE("dynamic bicycle: the discrete step keeps the v_y memory term") {
+  const hlmpc::DynamicBicycle car;
+  hlmpc::DynamicBicycle::StateVector x;
+  x << 0, 0, 0, 10, 0.5, 0;
+  // With zero steering and yaw rate, v_y must decay gradually, not drop to zero in one step.
+  const auto next = car.step(x, hlmpc::DynamicBicycle::InputVector(0, 0), 0.1);
+  CHECK(next(4) > 0.05);
+  CHECK(next(4) < 0.5);
+}
+
+TEST_CASE("dynamic bicycle: steady cornering at 10 m/s and 0.05 rad") {
+  const hlmpc::DynamicBicycle car;
+  hlmpc::DynamicBicycle::StateVector x;
+  x << 0, 0, 0, 10, 0, 0;
+  const hlmpc::DynamicBicycle::InputVector u(0, 0.05);
+  for (int k = 0; k < 300; ++k) x = car.step(x, u, 0.1);
+  CHECK(x(4) == doctest::Approx(0.2080).epsilon(1e-3));
+  CHECK(x(5) == doctest::Approx(0.1662).epsilon(1e-3));
+  // The RK4 rate form has the same equilibrium.
+  const auto rk4 = rk4_bicycle();
+  hlmpc::DynamicBicycle::StateVector y;
+  y << 0, 0, 0, 10, 0, 0;
+  for (int k = 0; k < 300; ++k) y = rk4.step(y, u, 0.1);
+  CHECK(y(4) == doctest::Approx(x(4)).epsilon(1e-3));
+  CHECK(y(5) == doctest::Approx(x(5)).epsilon(1e-3));
+}
+
+TEST_CASE("dynamic bicycle: stable at low speed where forward Euler of the rate form diverges") {
+  const hlmpc::DynamicBicycle car;
+  hlmpc::DynamicBicycle::StateVector stable, euler;
+  stable << 0, 0, 0, 0.5, 0, 0;
+  euler = stable;
+  const hlmpc::DynamicBicycle::InputVector u(0, 0.3);
+  const double dt = 0.1;
+  double euler_peak = 0;
+  for (int k = 0; k < 100; ++k) {
+    stable = car.step(stable, u, dt);
+    euler = euler + dt * car.rates(euler, u);
+    if (euler.allFinite()) euler_peak = std::max(euler_peak, euler.tail<2>().cwiseAbs().maxCoeff());
+    else euler_peak = INFINITY;
+  }
+  CHECK(stable.allFinite());
+  CHECK(stable.tail<2>().cwiseAbs().maxCoeff() < 1.0);
+  CHECK(euler_peak > 1e6);
+}
+
+TEST_CASE("dynamic bicycle: stable discrete and RK4 agree over 1 s") {
+  const hlmpc::DynamicBicycle car;
+  const auto rk4 = rk4_bicycle();
+  hlmpc::DynamicBicycle::StateVector a, b;
+  a << 0, -2.5, 0.05, 8, 0.1, 0.05;
+  b = a;
+  const hlmpc::DynamicBicycle::InputVector u(1.0, 0.05);
+  for (int k = 0; k < 10; ++k) {
+    a = car.step(a, u, 0.1);
+    b = rk4.step(b, u, 0.1);
+  }
+  // Both integrate the same dynamics; their first-order difference stays at the decimetre level.
+  CHECK((a.head<3>() - b.head<3>()).cwiseAbs().maxCoeff() < 0.2);
+  CHECK((a.tail<3>() - b.tail<3>()).cwiseAbs().maxCoeff() < 0.1);
+}
+
+TEST_CASE("model parameters are validated and name the bad field") {
+  hlmpc::DynamicBicycleParams p;
+  p.mass = -1;
+  CHECK_THROWS_WITH_AS(hlmpc::DynamicBicycle{p}, doctest::Contains("mass"), hlmpc::invalid_argument);
+  hlmpc::DynamicBicycleParams q;
+  q.kf = 1000;
+  CHECK_THROWS_WITH_AS(hlmpc::DynamicBicycle{q}, doctest::Contains("kf"), hlmpc::invalid_argument);
+  CHECK_THROWS_AS(hlmpc::KinematicBicycle({0.0}), hlmpc::invalid_argument);
+}
