@@ -12,7 +12,8 @@ int main() {
   const hlmpc::DynamicBicycle::InputVector u(0.5, 0.05);
   std::printf("t,px_dyn,py_dyn,phi_dyn,px_kin,py_kin,phi_kin\n");
   for (int k = 0; k <= 20; ++k) {
-    std::printf("%.1f,%.3f,%.3f,%.4f,%.3f,%.3f,%.4f\n", 0.1 * k, x(0), x(1), x(2), y(0), y(1), y(2));
+    std::printf("%.1f,%.3f,%.3f,%.4f,%.3f,%.3f,%.4f\n", 0.1 * k, x(0), x(1), x(2), y(0), y(1),
+                y(2));
     x = dynamic.step(x, u, 0.1);
     y = kinematic.step(y, u, 0.1);
   }

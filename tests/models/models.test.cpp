@@ -62,8 +62,8 @@ TEST_CASE_TEMPLATE("conformance: analytic Jacobians, finite outputs", M, hlmpc::
     const auto p = random_point<M>(rng, min_speed<M>());
     const auto next = model.step(p.x, p.u, 0.1);
     REQUIRE(next.allFinite());
-    worst_fd = std::max(worst_fd,
-                        hlmpc::testing::jacobian_error_vs_central_differences(model, p.x, p.u, 0.1));
+    worst_fd = std::max(
+        worst_fd, hlmpc::testing::jacobian_error_vs_central_differences(model, p.x, p.u, 0.1));
     worst_ad = std::max(worst_ad, hlmpc::testing::jacobian_error_vs_autodiff(model, p.x, p.u, 0.1));
   }
   CHECK(worst_fd < 1e-6);
@@ -108,8 +108,10 @@ TEST_CASE("dynamic bicycle: stable at low speed where forward Euler of the rate 
   for (int k = 0; k < 100; ++k) {
     stable = car.step(stable, u, dt);
     euler = euler + dt * car.rates(euler, u);
-    if (euler.allFinite()) euler_peak = std::max(euler_peak, euler.tail<2>().cwiseAbs().maxCoeff());
-    else euler_peak = INFINITY;
+    if (euler.allFinite())
+      euler_peak = std::max(euler_peak, euler.tail<2>().cwiseAbs().maxCoeff());
+    else
+      euler_peak = INFINITY;
   }
   CHECK(stable.allFinite());
   CHECK(stable.tail<2>().cwiseAbs().maxCoeff() < 1.0);
@@ -135,7 +137,8 @@ TEST_CASE("dynamic bicycle: stable discrete and RK4 agree over 1 s") {
 TEST_CASE("model parameters are validated and name the bad field") {
   hlmpc::DynamicBicycleParams p;
   p.mass = -1;
-  CHECK_THROWS_WITH_AS(hlmpc::DynamicBicycle{p}, doctest::Contains("mass"), hlmpc::invalid_argument);
+  CHECK_THROWS_WITH_AS(hlmpc::DynamicBicycle{p}, doctest::Contains("mass"),
+                       hlmpc::invalid_argument);
   hlmpc::DynamicBicycleParams q;
   q.kf = 1000;
   CHECK_THROWS_WITH_AS(hlmpc::DynamicBicycle{q}, doctest::Contains("kf"), hlmpc::invalid_argument);

@@ -20,17 +20,18 @@ concept VehicleModel = requires(const M& m, const State<M>& x, const Input<M>& u
   { M::nx } -> std::convertible_to<int>;
   { M::nu } -> std::convertible_to<int>;
   { M::lateral_position_index } -> std::convertible_to<int>;
-  requires M::nx > 0 && M::nu > 0;
+  requires M::nx >
+  0 && M::nu > 0;
   requires M::lateral_position_index >= 0 && M::lateral_position_index < M::nx;
   { m.step(x, u, dt) } -> std::convertible_to<State<M>>;
-  { m.jacobians(x, u, dt, a, b) };
+  {m.jacobians(x, u, dt, a, b)};
 };
 
 /// A vehicle model whose step is a template over the scalar type, so that its Jacobians can be
 /// checked against automatic differentiation (hlmpc/testing/check_model.hpp).
 template <class M, class T>
-concept ScalarGenericModel = VehicleModel<M> && requires(const M& m, const State<M, T>& x,
-                                                         const Input<M, T>& u, double dt) {
+concept ScalarGenericModel = VehicleModel<M> &&
+    requires(const M& m, const State<M, T>& x, const Input<M, T>& u, double dt) {
   { m.template step<T>(x, u, dt) } -> std::convertible_to<State<M, T>>;
 };
 

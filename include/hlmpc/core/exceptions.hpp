@@ -2,6 +2,7 @@
 /// Exceptions thrown by hlmpc on misuse and bad input (never on solver non-convergence).
 #pragma once
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -19,6 +20,18 @@ template <class T>
 void require(bool ok, const char* field, const T& value, const char* why) {
   if (!ok) {
     throw invalid_argument(std::string(field) + " = " + std::to_string(value) + ": " + why);
+  }
+}
+
+/// Throws "<name>[i] = <value>: must be finite" for the first non-finite entry of v. Builds the
+/// message only on failure, so it is cheap enough for every solve.
+template <class V>
+void require_finite_entries(const V& v, const char* name) {
+  for (int i = 0; i < static_cast<int>(v.size()); ++i) {
+    if (!std::isfinite(v(i))) {
+      throw invalid_argument(std::string(name) + "[" + std::to_string(i) +
+                             "] = " + std::to_string(v(i)) + ": must be finite");
+    }
   }
 }
 }  // namespace detail

@@ -14,13 +14,13 @@ namespace hlmpc {
 /// Cornering stiffnesses are negative by convention, which keeps both denominators of the stable
 /// discrete step positive for `v_x >= 0`.
 struct DynamicBicycleParams {
-  double mass = 1412.0;           ///< m, vehicle mass [kg]
-  double yaw_inertia = 1536.7;    ///< I_z, yaw moment of inertia [kg m^2]
-  double lf = 1.06;               ///< l_f, centre of mass to front axle [m]
-  double lr = 1.85;               ///< l_r, centre of mass to rear axle [m]
-  double kf = -128916.0;          ///< k_f, front cornering stiffness [N/rad], negative
-  double kr = -85944.0;           ///< k_r, rear cornering stiffness [N/rad], negative
-  int rk4_substeps = 4;           ///< RK4 sub-steps per step, used by Integrator::rk4 only
+  double mass = 1412.0;         ///< m, vehicle mass [kg]
+  double yaw_inertia = 1536.7;  ///< I_z, yaw moment of inertia [kg m^2]
+  double lf = 1.06;             ///< l_f, centre of mass to front axle [m]
+  double lr = 1.85;             ///< l_r, centre of mass to rear axle [m]
+  double kf = -128916.0;        ///< k_f, front cornering stiffness [N/rad], negative
+  double kr = -85944.0;         ///< k_r, rear cornering stiffness [N/rad], negative
+  int rk4_substeps = 4;         ///< RK4 sub-steps per step, used by Integrator::rk4 only
 
   /// Throws hlmpc::invalid_argument naming the first bad field.
   void validate() const {
@@ -134,7 +134,8 @@ class DynamicBicycle {
     b(3, 0) = dt;
 
     const double d1 = m * vx - dt * (kf + kr);
-    const double n1 = m * vx * vy + dt * lk * omega - dt * kf * delta * vx - dt * m * vx * vx * omega;
+    const double n1 =
+        m * vx * vy + dt * lk * omega - dt * kf * delta * vx - dt * m * vx * vx * omega;
     a(4, 3) = (m * vy - dt * kf * delta - 2.0 * dt * m * vx * omega) / d1 - n1 * m / (d1 * d1);
     a(4, 4) = m * vx / d1;
     a(4, 5) = (dt * lk - dt * m * vx * vx) / d1;
@@ -165,8 +166,8 @@ class DynamicBicycle {
     r(1) = vx * sin(phi) + vy * cos(phi);
     r(2) = omega;
     r(3) = u(0);
-    r(4) = ((p_.kf + p_.kr) * vy + lk * omega) / (p_.mass * vx) - p_.kf * u(1) / p_.mass -
-           vx * omega;
+    r(4) =
+        ((p_.kf + p_.kr) * vy + lk * omega) / (p_.mass * vx) - p_.kf * u(1) / p_.mass - vx * omega;
     r(5) = (lk * vy + lq * omega) / (p_.yaw_inertia * vx) - p_.lf * p_.kf * u(1) / p_.yaw_inertia;
     return r;
   }

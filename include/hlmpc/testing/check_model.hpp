@@ -31,7 +31,7 @@ double jacobian_error_vs_central_differences(const M& model, const State<M>& x, 
 
 /// The Jacobians of `model.step` by forward-mode automatic differentiation.
 template <class M>
-  requires ScalarGenericModel<M, Eigen::AutoDiffScalar<Eigen::Matrix<double, M::nx + M::nu, 1>>>
+requires ScalarGenericModel<M, Eigen::AutoDiffScalar<Eigen::Matrix<double, M::nx + M::nu, 1>>>
 void autodiff_jacobians(const M& model, const State<M>& x, const Input<M>& u, double dt,
                         StateJacobian<M>& a, InputJacobian<M>& b) {
   constexpr int n = M::nx + M::nu;
@@ -52,8 +52,7 @@ void autodiff_jacobians(const M& model, const State<M>& x, const Input<M>& u, do
 
 /// Analytic Jacobians compared with automatic differentiation: the largest relative error.
 template <class M>
-double jacobian_error_vs_autodiff(const M& model, const State<M>& x, const Input<M>& u,
-                                  double dt) {
+double jacobian_error_vs_autodiff(const M& model, const State<M>& x, const Input<M>& u, double dt) {
   StateJacobian<M> a, a_ad;
   InputJacobian<M> b, b_ad;
   model.jacobians(x, u, dt, a, b);

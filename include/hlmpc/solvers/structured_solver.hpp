@@ -1,0 +1,771 @@
+/// @file
+/// Structured interior-point SQP for the MPC: Gauss-Newton Hessian, Riccati recursion, O(N).
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/mpc/problem.hpp"
+#include "hlmpc/mpc/solve_result.hpp"
+
+namespace hlmpc {
+
+/// Settings of the structured solver. Every field has a default and a unit.
+struct StructuredSolverSettings {
+  int max_iterations = 200;  ///< iteration cap (each iteration is one Riccati factorisation)
+  double tolerance = 1e-6;   ///< KKT residual for convergence (docs/mpc.md defines its scaling)
+  double deadline = std::numeric_limits<double>::infinity();  ///< wall-clock limit per solve [s]
+  bool real_time_iteration = false;  ///< one iteration per solve (SQP-RTI), for warm closed loops
+  double initial_barrier = 1.0;      ///< cold-start barrier, relative to the cost gradient
+  double warm_barrier = 1e-2;        ///< smallest barrier parameter a warm start begins with
+  double fraction_to_boundary = 0.995;  ///< how close a step may go to an inequality bound
+  int max_line_search = 30;             ///< backtracking steps on the merit function
+
+  /// Throws hlmpc::invalid_argument naming the first bad field.
+  void validate() const {
+    detail::require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
+    detail::require(std::isfinite(tolerance) && tolerance > 0, "tolerance", tolerance,
+                    "must be positive");
+    detail::require(!std::isnan(deadline) && deadline >= 0, "deadline", deadline,
+                    "must be non-negative");
+    detail::require(std::isfinite(initial_barrier) && initial_barrier > 0, "initial_barrier",
+                    initial_barrier, "must be positive");
+    detail::require(std::isfinite(warm_barrier) && warm_barrier > 0, "warm_barrier", warm_barrier,
+                    "must be positive");
+    detail::require(fraction_to_boundary > 0 && fraction_to_boundary < 1, "fraction_to_boundary",
+                    fraction_to_boundary, "must be in (0, 1)");
+    detail::require(max_line_search >= 0, "max_line_search", max_line_search,
+                    "must be non-negative");
+  }
+};
+
+/// The default, real-time MPC solver: a primal-dual interior-point method applied directly to the
+/// multiple-shooting NLP, with a Gauss-Newton Hessian (the cost is quadratic; only the dynamics'
+/// curvature is dropped), Mehrotra predictor-corrector steps, and an L1 merit line search.
+///
+/// Each iteration linearises the dynamics once and solves the Newton system by one Riccati
+/// factorisation of the stage-wise problem (augmented state `[x_k; u_{k-1}]`, so the input-rate
+/// term is a stage cost), with two back-substitutions: O(N) work on fixed-size blocks. The input
+/// bounds are hard constraints kept strictly feasible; the road bounds on the lateral position are
+/// soft, through non-negative slacks with an exact L1 penalty, so any initial state is solvable.
+/// All storage is sized in the constructor: `solve()` does not allocate on the success path.
+///
+/// @code
+/// hlmpc::MpcProblem<hlmpc::DynamicBicycle> problem;
+/// hlmpc::StructuredSolver<hlmpc::DynamicBicycle> solver(problem);
+/// hlmpc::MpcInstance<hlmpc::DynamicBicycle> instance;  // x0, u_prev, t, x_goal, tracking
+/// const auto& r = solver.solve(instance);              // cold start
+/// const auto& next = solver.solve(instance_one_step_later, hlmpc::WarmStart::shifted);
+/// @endcode
+template <VehicleModel M>
+class StructuredSolver {
+ public:
+  using Model = M;                            ///< the vehicle model
+  using Settings = StructuredSolverSettings;  ///< solver settings
+
+  /// A solver for `problem`, with storage for its horizon.
+  explicit StructuredSolver(MpcProblem<M> problem, Settings settings = {})
+      : problem_(std::move(problem)), settings_(settings) {
+    settings_.validate();
+    const int n = problem_.horizon();
+    stages_.resize(n + 1);
+    result_.x.resize(M::nx, n + 1);
+    result_.u.resize(M::nu, n);
+  }
+
+  /// The problem.
+  const MpcProblem<M>& problem() const { return problem_; }
+  /// The settings.
+  const Settings& settings() const { return settings_; }
+  /// Replaces the settings (validated).
+  void set_settings(const Settings& s) {
+    s.validate();
+    settings_ = s;
+  }
+  /// The result of the last solve.
+  const SolveResult<M>& result() const { return result_; }
+  /// Forgets the previous solution: the next warm start falls back to a cold one.
+  void reset() { has_solution_ = false; }
+
+  /// Solves one instance; throws hlmpc::invalid_argument on a non-finite or negative entry.
+  /// Non-convergence and numerical failure are statuses of the returned result.
+  const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold) {
+    instance.validate();
+    const auto t0 = Clock::now();
+    in_ = &instance;
+    result_.message.clear();
+    try {
+      initialise(start);
+      iterate(t0);
+    } catch (const invalid_argument&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail(std::string("exception during the solve: ") + e.what());
+    }
+    try {
+      finish(t0);
+    } catch (const std::exception& e) {
+      fail(std::string("exception during the solve: ") + e.what());
+      result_.x.setConstant(NAN);
+      has_solution_ = false;
+      result_.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
+    }
+    return result_;
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static constexpr int nx = M::nx;
+  static constexpr int nu = M::nu;
+  static constexpr int na = nx + nu;  // augmented state [x_k; u_{k-1}]
+  static constexpr int iy = M::lateral_position_index;
+  using Xv = Eigen::Matrix<double, nx, 1>;
+  using Uv = Eigen::Matrix<double, nu, 1>;
+  using Zv = Eigen::Matrix<double, na, 1>;
+  using Pm = Eigen::Matrix<double, na, na>;
+  using Soft = Eigen::Matrix<double, 4, 1>;  // e1 = s_hi - (p_y - max), e2 = s_hi,
+                                             // e3 = s_lo - (min - p_y), e4 = s_lo
+
+  struct Stage {
+    // Primal iterate: x_k (k = 0..N), u_k (k < N), road slacks (k >= 1).
+    Xv x = Xv::Zero();
+    Uv u = Uv::Zero();
+    double s_hi = 0, s_lo = 0;
+    // Dual iterate of the inequalities, and their distances to the bounds.
+    Uv lam_lo = Uv::Zero(), lam_hi = Uv::Zero();
+    Soft eta = Soft::Zero();
+    Uv d_lo = Uv::Ones(), d_hi = Uv::Ones();
+    Soft e = Soft::Ones();
+    // Linearisation: x_{k+1} ~ f(x_k, u_k) + A dx + B du; defect c = f(x_k, u_k) - x_{k+1}.
+    StateJacobian<M> a;
+    InputJacobian<M> b;
+    Xv c = Xv::Zero();
+    // Cost gradient (cost only, for the merit slope) and the barrier-modified QP data.
+    Xv gx_cost = Xv::Zero();
+    Uv gv_cost = Uv::Zero(), gu_cost = Uv::Zero();
+    Xv hxx = Xv::Zero();  // diagonal state Hessian incl. the eliminated soft terms
+    Uv hvv = Uv::Zero();  // diagonal Hessian in u_{k-1}
+    Uv huu = Uv::Zero();  // diagonal input Hessian incl. barrier
+    Xv qx = Xv::Zero();
+    Uv qv = Uv::Zero(), qu = Uv::Zero();
+    double gs_hi = 0, gs_lo = 0;  // slack gradients for the slack recovery
+    // Riccati factorisation.
+    Pm p_mat = Pm::Zero();
+    Zv p_vec = Zv::Zero();
+    Eigen::Matrix<double, nu, na> quz;
+    Eigen::LLT<Eigen::Matrix<double, nu, nu>> quu;
+    Eigen::Matrix<double, nu, na> gain;
+    Uv feedforward = Uv::Zero();
+    // Step.
+    Xv dx = Xv::Zero();
+    Uv du = Uv::Zero();
+    double ds_hi = 0, ds_lo = 0;
+    Uv dlam_lo, dlam_hi;
+    Soft deta;
+    Uv dd_lo, dd_hi;
+    Soft de;
+    // Predictor step kept for the corrector.
+    Uv aff_dlam_lo, aff_dlam_hi, aff_dd_lo, aff_dd_hi;
+    Soft aff_deta, aff_de;
+    // Trial point of the line search.
+    Xv x_trial;
+    Uv u_trial;
+    double s_hi_trial = 0, s_lo_trial = 0;
+  };
+
+  const MpcSettings<M>& ms() const { return problem_.settings(); }
+  int horizon() const { return problem_.horizon(); }
+
+  // ---------------------------------------------------------------- start point
+  void initialise(WarmStart start) {
+    const int n = horizon();
+    const bool warm = has_solution_ && start != WarmStart::cold;
+    if (warm && start == WarmStart::shifted) {
+      for (int k = 0; k < n; ++k) {
+        Stage& s = stages_[k];
+        const Stage& t = stages_[k + 1];
+        s.x = t.x;
+        s.s_hi = t.s_hi;
+        s.s_lo = t.s_lo;
+        s.eta = t.eta;
+        if (k + 1 < n) {
+          s.u = t.u;
+          s.lam_lo = t.lam_lo;
+          s.lam_hi = t.lam_hi;
+        }
+      }
+      Stage& last = stages_[n];
+      last.x = problem_.model().step(Xv(stages_[n - 1].x), Uv(stages_[n - 1].u), ms().dt);
+    }
+    if (!warm) {
+      for (int k = 0; k < n; ++k) {
+        stages_[k].u = Uv::Zero().cwiseMax(ms().input_lower).cwiseMin(ms().input_upper);
+      }
+    }
+    stages_[0].x = in_->x0;
+    if (!warm) {
+      for (int k = 0; k < n; ++k) {
+        stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
+      }
+    }
+    // Strict interiority of the inputs and slacks, and duals that match the barrier parameter. A
+    // cold start scales the barrier with the cost gradient, so that the initial duals can balance
+    // it (the weights differ by orders of magnitude between instances).
+    const double mu0 = warm ? settings_.warm_barrier
+                            : settings_.initial_barrier * std::max(1.0, cold_gradient_scale());
+    const Uv margin = 1e-4 * (ms().input_upper - ms().input_lower);
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = stages_[k];
+      if (k < n) {
+        s.u = s.u.cwiseMax(ms().input_lower + margin).cwiseMin(ms().input_upper - margin);
+        s.d_lo = s.u - ms().input_lower;
+        s.d_hi = ms().input_upper - s.u;
+        if (warm) {
+          s.lam_lo = s.lam_lo.cwiseMax(mu0 * s.d_lo.cwiseInverse());
+          s.lam_hi = s.lam_hi.cwiseMax(mu0 * s.d_hi.cwiseInverse());
+        } else {
+          s.lam_lo = mu0 * s.d_lo.cwiseInverse();
+          s.lam_hi = mu0 * s.d_hi.cwiseInverse();
+        }
+      }
+      if (k >= 1) {
+        const double py = s.x(iy);
+        const double slack_floor = 1e-3;
+        s.s_hi = std::max({s.s_hi, py - ms().lateral_max + slack_floor, slack_floor});
+        s.s_lo = std::max({s.s_lo, ms().lateral_min - py + slack_floor, slack_floor});
+        if (!warm) {
+          s.s_hi = std::max(s.s_hi, std::max(0.0, py - ms().lateral_max) + 0.1);
+          s.s_lo = std::max(s.s_lo, std::max(0.0, ms().lateral_min - py) + 0.1);
+        }
+        soft_distances(s.x(iy), s.s_hi, s.s_lo, s.e);
+        for (int i = 0; i < 4; ++i) {
+          s.eta(i) = warm ? std::max(s.eta(i), mu0 / s.e(i)) : mu0 / s.e(i);
+        }
+        // An exact penalty needs eta_1 + eta_2 <= rho; keep the start consistent with it.
+        s.eta = s.eta.cwiseMin(0.5 * ms().road_penalty);
+      }
+    }
+  }
+
+  // Largest reduced cost gradient |dJ/du| at the cold start, times the mean input range.
+  double cold_gradient_scale() {
+    const int n = horizon();
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      problem_.model().jacobians(s.x, s.u, ms().dt, s.a, s.b);
+    }
+    cost_derivatives();
+    Xv lam_x = stages_[n].gx_cost;
+    Uv lam_v = Uv::Zero();
+    double g = 0;
+    for (int k = n - 1; k >= 0; --k) {
+      const Stage& s = stages_[k];
+      const Uv gu = s.gu_cost + s.b.transpose() * lam_x + lam_v;
+      g = std::max(g, gu.cwiseAbs().maxCoeff());
+      lam_x = s.gx_cost + s.a.transpose() * lam_x;
+      lam_v = s.gv_cost;
+    }
+    const double range = (ms().input_upper - ms().input_lower).mean();
+    return std::isfinite(g) ? 1e-3 * g * range : 1.0;
+  }
+
+  void soft_distances(double py, double s_hi, double s_lo, Soft& e) const {
+    e(0) = s_hi - (py - ms().lateral_max);
+    e(1) = s_hi;
+    e(2) = s_lo - (ms().lateral_min - py);
+    e(3) = s_lo;
+  }
+
+  // ---------------------------------------------------------------- main loop
+  void iterate(Clock::time_point t0) {
+    const int cap = settings_.real_time_iteration ? 1 : settings_.max_iterations;
+    stalled_ = 0;
+    result_.iterations = 0;
+    result_.status = Status::max_iterations;
+    for (int it = 0;; ++it) {
+      if (!linearise()) return;
+      kkt_ = kkt_residual();
+      if (kkt_ <= settings_.tolerance) {
+        result_.status = Status::converged;
+        return;
+      }
+      if (it >= cap) {
+        result_.status = Status::max_iterations;
+        result_.message = "iteration cap reached";
+        return;
+      }
+      if (std::chrono::duration<double>(Clock::now() - t0).count() >= settings_.deadline) {
+        result_.status = Status::deadline;
+        result_.message = "deadline reached";
+        return;
+      }
+      if (!newton_step()) return;
+      result_.iterations = it + 1;
+    }
+  }
+
+  // Evaluates the dynamics, their Jacobians and the defects at the current iterate.
+  bool linearise() {
+    const int n = horizon();
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      const Xv next = problem_.model().step(s.x, s.u, ms().dt);
+      problem_.model().jacobians(s.x, s.u, ms().dt, s.a, s.b);
+      if (!next.allFinite() || !s.a.allFinite() || !s.b.allFinite()) {
+        fail("the model returned a non-finite value at stage " + std::to_string(k));
+        return false;
+      }
+      s.c = next - stages_[k + 1].x;
+    }
+    return true;
+  }
+
+  // Cost gradient and Hessian (Gauss-Newton: the cost's own, exact) at every stage.
+  void cost_derivatives() {
+    const int n = horizon();
+    const auto& set = ms();
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = stages_[k];
+      const Xv w = problem_.tracking_weight(*in_, k);
+      s.gx_cost = 2.0 * set.state_weight.cwiseProduct(s.x - in_->x_goal) +
+                  2.0 * w.cwiseProduct(s.x - in_->tracking.reference);
+      s.hxx = 2.0 * (set.state_weight + w);
+      if (k < n) {
+        const Uv before = k == 0 ? in_->u_prev : stages_[k - 1].u;
+        const Uv rate = set.input_rate_weight.cwiseProduct(s.u - before);
+        s.gu_cost = 2.0 * set.input_weight.cwiseProduct(s.u) + 2.0 * rate;
+        s.gv_cost = -2.0 * rate;
+        s.hvv = 2.0 * set.input_rate_weight;
+        s.huu = 2.0 * (set.input_weight + set.input_rate_weight);
+      } else {
+        s.gu_cost.setZero();
+        s.gv_cost.setZero();
+        s.hvv.setZero();
+        s.huu.setZero();
+      }
+    }
+  }
+
+  // First-order residual at the current iterate with the current duals (IPOPT's scaling).
+  double kkt_residual() {
+    cost_derivatives();
+    const int n = horizon();
+    double stationarity = 0, defect = 0, complementarity = 0, multipliers = 0;
+    int count = 0;
+    // Adjoint recursion: lambda_k = grad_{z_k} L + F' lambda_{k+1}; the x-stationarity holds by
+    // construction, so the residual is the input and slack stationarity.
+    Xv lam_x = stages_[n].gx_cost;
+    lam_x(iy) += stages_[n].eta(0) - stages_[n].eta(2);
+    Uv lam_v = Uv::Zero();
+    for (int k = n - 1; k >= 0; --k) {
+      Stage& s = stages_[k];
+      const Uv gu = s.gu_cost - s.lam_lo + s.lam_hi + s.b.transpose() * lam_x + lam_v;
+      stationarity = std::max(stationarity, gu.cwiseAbs().maxCoeff());
+      defect = std::max(defect, s.c.cwiseAbs().maxCoeff());
+      complementarity = std::max({complementarity, s.lam_lo.cwiseProduct(s.d_lo).maxCoeff(),
+                                  s.lam_hi.cwiseProduct(s.d_hi).maxCoeff()});
+      multipliers += s.lam_lo.sum() + s.lam_hi.sum() + lam_x.cwiseAbs().sum();
+      count += 2 * nu + nx;
+      const Stage& next = stages_[k + 1];
+      stationarity =
+          std::max({stationarity, std::abs(ms().road_penalty - next.eta(0) - next.eta(1)),
+                    std::abs(ms().road_penalty - next.eta(2) - next.eta(3))});
+      complementarity = std::max(complementarity, next.eta.cwiseProduct(next.e).maxCoeff());
+      multipliers += next.eta.sum();
+      count += 4;
+      if (k > 0) {
+        Xv gx = s.gx_cost;
+        gx(iy) += s.eta(0) - s.eta(2);
+        lam_x = gx + s.a.transpose() * lam_x;
+        lam_v = s.gv_cost;
+      }
+    }
+    const double scale = std::max(100.0, multipliers / std::max(count, 1)) / 100.0;
+    return std::max({stationarity / scale, complementarity / scale, defect});
+  }
+
+  // Builds the barrier-modified gradient for complementarity targets tau (predictor: tau = 0).
+  // Hessians (with sigma = lambda / d) are built when `with_hessian`.
+  template <class TauU, class TauS>
+  void assemble(const TauU& tau_u, const TauS& tau_s, bool with_hessian) {
+    const int n = horizon();
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = stages_[k];
+      s.qx = s.gx_cost;
+      s.qv = s.gv_cost;
+      if (k < n) {
+        const Uv tl = tau_u(k, 0), th = tau_u(k, 1);
+        s.qu = s.gu_cost - tl.cwiseQuotient(s.d_lo) + th.cwiseQuotient(s.d_hi);
+        if (with_hessian) {
+          s.huu += s.lam_lo.cwiseQuotient(s.d_lo) + s.lam_hi.cwiseQuotient(s.d_hi);
+        }
+      }
+      if (k >= 1) {
+        const Soft tau = tau_s(k);
+        const Soft sig = s.eta.cwiseQuotient(s.e);
+        const double rho = ms().road_penalty;
+        s.gs_hi = rho - tau(0) / s.e(0) - tau(1) / s.e(1);
+        s.gs_lo = rho - tau(2) / s.e(2) - tau(3) / s.e(3);
+        const double hi_sum = sig(0) + sig(1), lo_sum = sig(2) + sig(3);
+        s.qx(iy) += tau(0) / s.e(0) + sig(0) * s.gs_hi / hi_sum - tau(2) / s.e(2) -
+                    sig(2) * s.gs_lo / lo_sum;
+        if (with_hessian) {
+          s.hxx(iy) += sig(0) * sig(1) / hi_sum + sig(2) * sig(3) / lo_sum;
+        }
+      }
+    }
+  }
+
+  // Riccati factorisation (with_factor) and back-substitution for the current gradients.
+  void riccati(bool with_factor) {
+    const int n = horizon();
+    {
+      Stage& t = stages_[n];
+      if (with_factor) {
+        t.p_mat.setZero();
+        t.p_mat.template topLeftCorner<nx, nx>().diagonal() = t.hxx;
+      }
+      t.p_vec.setZero();
+      t.p_vec.template head<nx>() = t.qx;
+    }
+    for (int k = n - 1; k >= 0; --k) {
+      Stage& s = stages_[k];
+      const Stage& t = stages_[k + 1];
+      const auto pxx = t.p_mat.template topLeftCorner<nx, nx>();
+      const auto pvx = t.p_mat.template bottomLeftCorner<nu, nx>();
+      const auto pvv = t.p_mat.template bottomRightCorner<nu, nu>();
+      // y = p' + P' c with c = [c_x; 0].
+      const Zv y = t.p_vec + t.p_mat.template leftCols<nx>() * s.c;
+      if (with_factor) {
+        const Eigen::Matrix<double, nu, nx> bp = s.b.transpose() * pxx + pvx;
+        // G' P' G with G = [B; I]: B' Pxx B + Pvx B + (Pvx B)' + Pvv.
+        const Eigen::Matrix<double, nu, nu> pvx_b = pvx * s.b;
+        Eigen::Matrix<double, nu, nu> quu = bp * s.b + pvx_b.transpose() + pvv;
+        quu.diagonal() += s.huu;
+        s.quu.compute(quu);
+        s.quz.template leftCols<nx>() = bp * s.a;
+        s.quz.template rightCols<nu>() = Eigen::Matrix<double, nu, nu>::Zero();
+        s.quz.template rightCols<nu>().diagonal() = -s.hvv;
+        s.gain = -s.quu.solve(s.quz);
+        if (k > 0) {
+          s.p_mat.setZero();
+          s.p_mat.template topLeftCorner<nx, nx>() = s.a.transpose() * pxx * s.a;
+          s.p_mat.template topLeftCorner<nx, nx>().diagonal() += s.hxx;
+          s.p_mat.template bottomRightCorner<nu, nu>().diagonal() = s.hvv;
+          s.p_mat.noalias() += s.quz.transpose() * s.gain;
+          s.p_mat = 0.5 * (s.p_mat + s.p_mat.transpose()).eval();
+        }
+      }
+      const Uv qu = s.qu + s.b.transpose() * y.template head<nx>() + y.template tail<nu>();
+      s.feedforward = -s.quu.solve(qu);
+      if (k > 0) {
+        s.p_vec.template head<nx>() = s.qx + s.a.transpose() * y.template head<nx>();
+        s.p_vec.template tail<nu>() = s.qv;
+        s.p_vec.noalias() += s.quz.transpose() * s.feedforward;
+      }
+    }
+  }
+
+  // Forward pass: primal step, slack and dual recovery, for complementarity targets tau.
+  template <class TauU, class TauS>
+  void forward(const TauU& tau_u, const TauS& tau_s) {
+    const int n = horizon();
+    Zv dz = Zv::Zero();
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      s.dx = dz.template head<nx>();
+      s.du = s.gain * dz + s.feedforward;
+      s.dd_lo = s.du;
+      s.dd_hi = -s.du;
+      const Uv tl = tau_u(k, 0), th = tau_u(k, 1);
+      s.dlam_lo = tl.cwiseQuotient(s.d_lo) - s.lam_lo -
+                  s.lam_lo.cwiseQuotient(s.d_lo).cwiseProduct(s.dd_lo);
+      s.dlam_hi = th.cwiseQuotient(s.d_hi) - s.lam_hi -
+                  s.lam_hi.cwiseQuotient(s.d_hi).cwiseProduct(s.dd_hi);
+      Zv next;
+      next.template head<nx>() = s.a * s.dx + s.b * s.du + s.c;
+      next.template tail<nu>() = s.du;
+      dz = next;
+    }
+    stages_[n].dx = dz.template head<nx>();
+    for (int k = 1; k <= n; ++k) {
+      Stage& s = stages_[k];
+      const Soft tau = tau_s(k);
+      const Soft sig = s.eta.cwiseQuotient(s.e);
+      const double dpy = s.dx(iy);
+      s.ds_hi = (-s.gs_hi + sig(0) * dpy) / (sig(0) + sig(1));
+      s.ds_lo = (-s.gs_lo - sig(2) * dpy) / (sig(2) + sig(3));
+      s.de(0) = s.ds_hi - dpy;
+      s.de(1) = s.ds_hi;
+      s.de(2) = s.ds_lo + dpy;
+      s.de(3) = s.ds_lo;
+      s.deta = tau.cwiseQuotient(s.e) - s.eta - sig.cwiseProduct(s.de);
+    }
+  }
+
+  // Largest step in (0, 1] keeping v + alpha dv >= (1 - fraction) v.
+  template <class V, class D>
+  static double max_step(const V& v, const D& dv, double fraction, double alpha) {
+    for (int i = 0; i < v.size(); ++i) {
+      if (dv(i) < 0) alpha = std::min(alpha, -fraction * v(i) / dv(i));
+    }
+    return alpha;
+  }
+
+  void step_limits(double fraction, double& alpha_primal, double& alpha_dual) const {
+    alpha_primal = 1.0;
+    alpha_dual = 1.0;
+    const int n = horizon();
+    for (int k = 0; k <= n; ++k) {
+      const Stage& s = stages_[k];
+      if (k < n) {
+        alpha_primal = max_step(s.d_lo, s.dd_lo, fraction, alpha_primal);
+        alpha_primal = max_step(s.d_hi, s.dd_hi, fraction, alpha_primal);
+        alpha_dual = max_step(s.lam_lo, s.dlam_lo, fraction, alpha_dual);
+        alpha_dual = max_step(s.lam_hi, s.dlam_hi, fraction, alpha_dual);
+      }
+      if (k >= 1) {
+        alpha_primal = max_step(s.e, s.de, fraction, alpha_primal);
+        alpha_dual = max_step(s.eta, s.deta, fraction, alpha_dual);
+      }
+    }
+  }
+
+  double mean_complementarity(double alpha_primal, double alpha_dual) const {
+    const int n = horizon();
+    double sum = 0;
+    int m = 0;
+    for (int k = 0; k <= n; ++k) {
+      const Stage& s = stages_[k];
+      if (k < n) {
+        sum += (s.d_lo + alpha_primal * s.dd_lo).dot(s.lam_lo + alpha_dual * s.dlam_lo);
+        sum += (s.d_hi + alpha_primal * s.dd_hi).dot(s.lam_hi + alpha_dual * s.dlam_hi);
+        m += 2 * nu;
+      }
+      if (k >= 1) {
+        sum += (s.e + alpha_primal * s.de).dot(s.eta + alpha_dual * s.deta);
+        m += 4;
+      }
+    }
+    return sum / m;
+  }
+
+  // One Mehrotra predictor-corrector Newton step with a merit line search.
+  bool newton_step() {
+    const int n = horizon();
+    const double mu = mean_complementarity(0, 0);
+    // Predictor (affine scaling): targets zero.
+    const auto zero_u = [](int, int) { return Uv::Zero().eval(); };
+    const auto zero_s = [](int) { return Soft::Zero().eval(); };
+    assemble(zero_u, zero_s, true);
+    riccati(true);
+    forward(zero_u, zero_s);
+    double ap = 1, ad = 1;
+    step_limits(1.0, ap, ad);
+    const double mu_aff = mean_complementarity(ap, ad);
+    const double sigma = std::clamp(std::pow(mu_aff / mu, 3.0), 0.0, 1.0);
+    const double target = sigma * mu;
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = stages_[k];
+      s.aff_dd_lo = s.dd_lo;
+      s.aff_dd_hi = s.dd_hi;
+      s.aff_dlam_lo = s.dlam_lo;
+      s.aff_dlam_hi = s.dlam_hi;
+      s.aff_de = s.de;
+      s.aff_deta = s.deta;
+    }
+    // Corrector: centred targets with the second-order term.
+    const auto tau_u = [&](int k, int side) {
+      const Stage& s = stages_[k];
+      return side == 0 ? (Uv::Constant(target) - s.aff_dd_lo.cwiseProduct(s.aff_dlam_lo)).eval()
+                       : (Uv::Constant(target) - s.aff_dd_hi.cwiseProduct(s.aff_dlam_hi)).eval();
+    };
+    const auto tau_s = [&](int k) {
+      const Stage& s = stages_[k];
+      return (Soft::Constant(target) - s.aff_de.cwiseProduct(s.aff_deta)).eval();
+    };
+    assemble(tau_u, tau_s, false);
+    riccati(false);
+    forward(tau_u, tau_s);
+    if (!step_is_finite()) {
+      fail("the Newton step is not finite (ill-conditioned or non-finite problem data)");
+      return false;
+    }
+    // Towards convergence the steps may go closer to the bounds, but never onto them.
+    const double fraction = std::clamp(1.0 - mu, settings_.fraction_to_boundary, 1.0 - 1e-8);
+    step_limits(fraction, ap, ad);
+    // The forward pass projects inputs and slacks into the fraction-to-boundary region itself, so
+    // the primal step is not cut to the linear step limit (a projected search, as in box-DDP).
+    const double alpha = line_search(1.0, target, fraction);
+    apply(ad);
+    if (alpha == 0.0) stalled_ += 1;
+    return true;
+  }
+
+  bool step_is_finite() const {
+    for (const Stage& s : stages_) {
+      if (!s.dx.allFinite() || !s.du.allFinite() || !s.deta.allFinite() ||
+          !std::isfinite(s.ds_hi) || !std::isfinite(s.ds_lo) || !s.dlam_lo.allFinite() ||
+          !s.dlam_hi.allFinite()) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Barrier objective (cost + rho * slacks - mu * sum log distances) of the trial point.
+  double trial_objective(double mu) const {
+    const int n = horizon();
+    double value = 0;
+    for (int k = 0; k <= n; ++k) {
+      const Stage& s = stages_[k];
+      value += problem_.state_cost(*in_, k, s.x_trial);
+      if (k < n) {
+        value += problem_.input_cost(s.u_trial, k == 0 ? in_->u_prev : stages_[k - 1].u_trial);
+        value -= mu * ((s.u_trial - ms().input_lower).array().log().sum() +
+                       (ms().input_upper - s.u_trial).array().log().sum());
+      }
+      if (k >= 1) {
+        Soft e;
+        soft_distances(s.x_trial(iy), s.s_hi_trial, s.s_lo_trial, e);
+        value += ms().road_penalty * (s.s_hi_trial + s.s_lo_trial) - mu * e.array().log().sum();
+      }
+    }
+    return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
+  }
+
+  // Nonlinear forward pass (as in DDP): the inputs follow the step with the Riccati feedback on
+  // the deviation of the simulated states, so every iterate satisfies the dynamics exactly; the
+  // inputs and slacks stay within the fraction-to-boundary of their bounds.
+  void trial_rollout(double alpha, double fraction) {
+    const int n = horizon();
+    const double keep = 1.0 - fraction;
+    Zv dz = Zv::Zero();
+    stages_[0].x_trial = in_->x0;
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      if (k > 0) {
+        dz.template head<nx>() = s.x_trial - s.x;
+        dz.template tail<nu>() = stages_[k - 1].u_trial - stages_[k - 1].u;
+      }
+      Uv u = s.u + alpha * s.feedforward + s.gain * dz;
+      u = u.cwiseMax(ms().input_lower + keep * s.d_lo).cwiseMin(ms().input_upper - keep * s.d_hi);
+      s.u_trial = u;
+      stages_[k + 1].x_trial = problem_.model().step(s.x_trial, u, ms().dt);
+    }
+    for (int k = 1; k <= n; ++k) {
+      Stage& s = stages_[k];
+      const Soft sig = s.eta.cwiseQuotient(s.e);
+      const double dpy = s.x_trial(iy) - s.x(iy);
+      // The slack step is linear in the lateral step; follow the actual one.
+      const double hi = s.s_hi + (-alpha * s.gs_hi + sig(0) * dpy) / (sig(0) + sig(1));
+      const double lo = s.s_lo + (-alpha * s.gs_lo - sig(2) * dpy) / (sig(2) + sig(3));
+      s.s_hi_trial =
+          std::max({hi, keep * s.s_hi, s.x_trial(iy) - ms().lateral_max + keep * s.e(0)});
+      s.s_lo_trial =
+          std::max({lo, keep * s.s_lo, ms().lateral_min - s.x_trial(iy) + keep * s.e(2)});
+    }
+  }
+
+  // Backtracking on the barrier objective along the nonlinear forward pass (Armijo, with an
+  // allowance for round-off once the predicted decrease is below it).
+  double line_search(double alpha_max, double mu, double fraction) {
+    const int n = horizon();
+    double slope = 0, phi0 = 0;
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = stages_[k];
+      s.x_trial = s.x;
+      s.s_hi_trial = s.s_hi;
+      s.s_lo_trial = s.s_lo;
+      if (k < n) s.u_trial = s.u;
+      slope += s.gx_cost.dot(s.dx);
+      if (k < n) {
+        slope +=
+            s.gu_cost.dot(s.du) + s.gv_cost.dot(k == 0 ? Uv::Zero().eval() : stages_[k - 1].du);
+        slope -= mu * (s.dd_lo.cwiseQuotient(s.d_lo).sum() + s.dd_hi.cwiseQuotient(s.d_hi).sum());
+      }
+      if (k >= 1) {
+        slope += ms().road_penalty * (s.ds_hi + s.ds_lo) - mu * s.de.cwiseQuotient(s.e).sum();
+      }
+    }
+    phi0 = trial_objective(mu);
+    const double roundoff = 1e-12 * std::abs(phi0);
+    double alpha = alpha_max;
+    for (int i = 0; i <= settings_.max_line_search; ++i, alpha *= 0.5) {
+      trial_rollout(alpha, fraction);
+      const double phi = trial_objective(mu);
+      if (phi <= phi0 + 1e-4 * alpha * std::min(slope, 0.0) + roundoff) return alpha;
+    }
+    // No decrease: keep the current iterate (the caller sees a zero step).
+    for (Stage& s : stages_) {
+      s.x_trial = s.x;
+      s.u_trial = s.u;
+      s.s_hi_trial = s.s_hi;
+      s.s_lo_trial = s.s_lo;
+    }
+    return 0.0;
+  }
+
+  void apply(double alpha_dual) {
+    const int n = horizon();
+    for (int k = 0; k <= n; ++k) {
+      Stage& s = stages_[k];
+      s.x = s.x_trial;
+      if (k < n) {
+        s.u = s.u_trial;
+        s.d_lo = s.u - ms().input_lower;
+        s.d_hi = ms().input_upper - s.u;
+        s.lam_lo += alpha_dual * s.dlam_lo;
+        s.lam_hi += alpha_dual * s.dlam_hi;
+      }
+      if (k >= 1) {
+        s.s_hi = s.s_hi_trial;
+        s.s_lo = s.s_lo_trial;
+        soft_distances(s.x(iy), s.s_hi, s.s_lo, s.e);
+        s.eta += alpha_dual * s.deta;
+      }
+    }
+  }
+
+  void fail(std::string why) {
+    result_.status = Status::failed;
+    result_.message = std::move(why);
+  }
+
+  // Copies the iterate out as a rollout of its inputs, with cost and violation.
+  void finish(Clock::time_point t0) {
+    const int n = horizon();
+    for (int k = 0; k < n; ++k) result_.u.col(k) = stages_[k].u;
+    if (result_.u.allFinite()) {
+      problem_.rollout(in_->x0, result_.u, result_.x);
+    } else {
+      result_.x.setConstant(NAN);
+    }
+    result_.cost = problem_.cost(*in_, result_.x, result_.u);
+    result_.constraint_violation = problem_.max_road_violation(result_.x);
+    result_.kkt_residual = result_.status == Status::failed ? NAN : kkt_;
+    if (result_.status != Status::failed && !result_.x.allFinite()) {
+      fail("the rollout of the solution is not finite");
+    }
+    has_solution_ = result_.status != Status::failed;
+    result_.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+
+  MpcProblem<M> problem_;
+  Settings settings_;
+  std::vector<Stage> stages_;
+  SolveResult<M> result_;
+  const MpcInstance<M>* in_ = nullptr;
+  double kkt_ = NAN;
+  int stalled_ = 0;
+  bool has_solution_ = false;
+};
+
+}  // namespace hlmpc
