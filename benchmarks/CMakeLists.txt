@@ -1,3 +1,5 @@
 find_package(benchmark REQUIRED)
 add_executable(hlmpc-bench-models models.bench.cpp)
 target_link_libraries(hlmpc-bench-models PRIVATE hlmpc::hlmpc benchmark::benchmark hlmpc_warnings)
+add_executable(hlmpc-bench-mpc mpc.bench.cpp)
+target_link_libraries(hlmpc-bench-mpc PRIVATE hlmpc::hlmpc benchmark::benchmark hlmpc_warnings)

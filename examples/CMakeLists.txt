@@ -1,2 +1,10 @@
 add_executable(hlmpc-models-demo models_demo.cpp)
 target_link_libraries(hlmpc-models-demo PRIVATE hlmpc::hlmpc hlmpc_warnings)
+
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(hlmpc-solve solve.cpp)
+target_link_libraries(hlmpc-solve PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
+                                          hlmpc_warnings)
+add_executable(hlmpc-closed-loop closed_loop.cpp)
+target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)

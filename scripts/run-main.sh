@@ -8,4 +8,4 @@ bash scripts/install-deps.sh
 build=${HLMPC_BUILD_DIR:-build}
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHLMPC_BUILD_TESTS=OFF -DHLMPC_BUILD_BENCHMARKS=OFF
 cmake --build "$build" -j "$(nproc)"
-"$build/bin/hlmpc-models-demo" | tail -n 3
+"$build/bin/hlmpc-closed-loop"

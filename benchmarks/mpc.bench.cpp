@@ -1,0 +1,104 @@
+// MPC solve time per solver: cold solves of seeded lane-change instances, and warm solves along a
+// closed-loop receding-horizon lane change (100 steps of 0.1 s), with iterations and per-solve
+// median / p99 as counters. Solvers are compared in the same run (docs/benchmarks.md).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+#include "hlmpc/hlmpc.hpp"
+
+namespace {
+
+using Car = hlmpc::DynamicBicycle;
+
+hlmpc::MpcInstance<Car> lane_change_instance(int seed) {
+  std::mt19937_64 rng(static_cast<unsigned>(seed));
+  std::normal_distribution<double> normal(0, 1);
+  std::uniform_real_distribution<double> unit(0, 1);
+  hlmpc::MpcInstance<Car> in;
+  const double chance_x = 50 + 10 * normal(rng), chance_v = 4 * unit(rng);
+  in.x0 << 30 + 2.5 * normal(rng), -2.5, 0, 3 + 5 * unit(rng), 0, 0;
+  in.x_goal << chance_x, 2.5, 0, chance_v, 0, 0;
+  Eigen::VectorXd z(13);
+  z << chance_x - 5 + 2 * normal(rng), -2.5 + 2 * unit(rng), 0.1 * normal(rng), 3 + 5 * unit(rng),
+      0, 0, unit(rng), unit(rng), unit(rng), unit(rng), unit(rng), unit(rng), 1 + 2 * unit(rng);
+  in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, hlmpc::MpcSettings<Car>{});
+  return in;
+}
+
+void percentiles(benchmark::State& state, std::vector<double>& ms, std::vector<double>& its) {
+  std::sort(ms.begin(), ms.end());
+  state.counters["p50_ms"] = ms[ms.size() / 2];
+  state.counters["p99_ms"] = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+  double sum = 0;
+  for (double i : its) sum += i;
+  state.counters["iterations"] = sum / static_cast<double>(its.size());
+}
+
+template <class S>
+S make_solver(const hlmpc::MpcProblem<Car>& problem, bool rti = false) {
+  if constexpr (std::is_same_v<S, hlmpc::StructuredSolver<Car>>) {
+    hlmpc::StructuredSolverSettings s;
+    s.real_time_iteration = rti;
+    return S(problem, s);
+  } else {
+    return S(problem);
+  }
+}
+
+template <class S>
+void cold(benchmark::State& state) {
+  const hlmpc::MpcProblem<Car> problem;
+  auto solver = make_solver<S>(problem);
+  std::vector<double> ms, its;
+  int seed = 0;
+  for (auto _ : state) {
+    const auto in = lane_change_instance(seed++ % 16);
+    const auto& r = solver.solve(in);
+    ms.push_back(r.solve_time * 1e3);
+    its.push_back(r.iterations);
+    benchmark::DoNotOptimize(r.cost);
+  }
+  percentiles(state, ms, its);
+}
+
+// One closed-loop run per benchmark iteration; each of its 100 warm solves is timed.
+template <class S, bool rti = false>
+void warm_closed_loop(benchmark::State& state) {
+  const hlmpc::MpcProblem<Car> problem;
+  auto solver = make_solver<S>(problem, rti);
+  std::vector<double> ms, its;
+  int seed = 0;
+  for (auto _ : state) {
+    auto in = lane_change_instance(seed++ % 16);
+    const auto* r = &solver.solve(in);
+    for (int step = 0; step < 100; ++step) {
+      in.u_prev = r->u.col(0);
+      in.x0 = problem.model().step(hlmpc::State<Car>(in.x0), hlmpc::Input<Car>(r->u.col(0)), 0.1);
+      in.t += 0.1;
+      in.x_goal(0) += 0.1 * in.x_goal(3);
+      r = &solver.solve(in, hlmpc::WarmStart::shifted);
+      ms.push_back(r->solve_time * 1e3);
+      its.push_back(r->iterations);
+    }
+  }
+  percentiles(state, ms, its);
+}
+
+}  // namespace
+
+BENCHMARK_TEMPLATE(cold, hlmpc::StructuredSolver<Car>)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::StructuredSolver<Car>)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::StructuredSolver<Car>, true)
+    ->Name("warm_closed_loop_rti<StructuredSolver>")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+BENCHMARK_TEMPLATE(cold, hlmpc::NloptSolver<Car>)->Unit(benchmark::kMillisecond)->Iterations(8);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::NloptSolver<Car>)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_MAIN();
