@@ -190,10 +190,9 @@ TEST_CASE("an exception inside the model becomes a failed status with its messag
   CHECK(b.message.find("user model broke") != std::string::npos);
 }
 
-// Known defect (docs/mpc.md, issue note): with the kinematic model the structured solver stalls
-// above tolerance even on easy instances; it compiles and runs with the model unchanged (the
-// compile-time swap), but does not converge yet. Kept visible as may_fail, not hidden.
-TEST_CASE("the kinematic model solves with the same solver" * doctest::may_fail()) {
+// Known defect (docs/mpc.md): on this instance the structured solver stalls above tolerance
+// within its default cap. Kept visible as may_fail, not hidden.
+TEST_CASE("kinematic lane keeping converges within the default cap" * doctest::may_fail()) {
   const hlmpc::MpcProblem<hlmpc::KinematicBicycle> problem;
   hlmpc::StructuredSolver<hlmpc::KinematicBicycle> solver(problem);
   hlmpc::MpcInstance<hlmpc::KinematicBicycle> in;
@@ -204,7 +203,7 @@ TEST_CASE("the kinematic model solves with the same solver" * doctest::may_fail(
   CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);
 }
 
-TEST_CASE("kinematic lane change converges within 1000 iterations" * doctest::may_fail()) {
+TEST_CASE("the kinematic model solves with the same solver (lane change, 1000 iterations)") {
   const hlmpc::MpcProblem<hlmpc::KinematicBicycle> problem;
   hlmpc::StructuredSolverSettings slow;
   slow.max_iterations = 1000;
@@ -212,5 +211,7 @@ TEST_CASE("kinematic lane change converges within 1000 iterations" * doctest::ma
   hlmpc::MpcInstance<hlmpc::KinematicBicycle> in;
   in.x0 << 30, -2.5, 0, 5;
   in.x_goal << 50, 2.5, 0, 2;
-  CHECK(solver.solve(in).status == hlmpc::Status::converged);
+  const auto& r = solver.solve(in);
+  CHECK(r.status == hlmpc::Status::converged);
+  CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);
 }

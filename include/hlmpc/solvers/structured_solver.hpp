@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,12 +20,20 @@ namespace hlmpc {
 
 /// Settings of the structured solver. Every field has a default and a unit.
 struct StructuredSolverSettings {
+  /// Hessian of each Newton step.
+  enum class Hessian {
+    gauss_newton,  ///< the cost's own Hessian (the dynamics' curvature dropped)
+    exact  ///< plus the dynamics' curvature weighted by the costates (finite differences of the
+           ///< model's analytic Jacobians), regularised where it is not positive definite
+  };
+  Hessian hessian = Hessian::exact;   ///< Hessian of the Newton steps
+  double exact_hessian_below = 1e-2;  ///< KKT residual below which the exact Hessian is used
   int max_iterations = 200;  ///< iteration cap (each iteration is one Riccati factorisation)
   double tolerance = 1e-6;   ///< KKT residual for convergence (docs/mpc.md defines its scaling)
   double deadline = std::numeric_limits<double>::infinity();  ///< wall-clock limit per solve [s]
   bool real_time_iteration = false;  ///< one iteration per solve (SQP-RTI), for warm closed loops
   double initial_barrier = 1.0;      ///< cold-start barrier, relative to the cost gradient
-  double warm_barrier = 1e-2;        ///< smallest barrier parameter a warm start begins with
+  double warm_barrier = 1e-2;        ///< warm-start barrier floor, relative to the cost gradient
   double fraction_to_boundary = 0.995;  ///< how close a step may go to an inequality bound
   int max_line_search = 30;             ///< backtracking steps on the merit function
 
@@ -160,20 +169,26 @@ class StructuredSolver {
     Pm p_mat = Pm::Zero();
     Zv p_vec = Zv::Zero();
     Eigen::Matrix<double, nu, na> quz;
-    Eigen::LLT<Eigen::Matrix<double, nu, nu>> quu;
+    Eigen::Matrix<double, nu, nu> quu_inv;
+    // Dynamics curvature (exact Hessian) and the costate of x_{k+1}.
+    Xv costate = Xv::Zero();
+    Eigen::Matrix<double, nx, nx> curv_xx = Eigen::Matrix<double, nx, nx>::Zero();
+    Eigen::Matrix<double, nu, nx> curv_ux = Eigen::Matrix<double, nu, nx>::Zero();
+    Eigen::Matrix<double, nu, nu> curv_uu = Eigen::Matrix<double, nu, nu>::Zero();
     Eigen::Matrix<double, nu, na> gain;
     Uv feedforward = Uv::Zero();
     // Step.
     Xv dx = Xv::Zero();
     Uv du = Uv::Zero();
     double ds_hi = 0, ds_lo = 0;
-    Uv dlam_lo, dlam_hi;
-    Soft deta;
-    Uv dd_lo, dd_hi;
-    Soft de;
+    Uv dlam_lo = Uv::Zero(), dlam_hi = Uv::Zero();
+    Soft deta = Soft::Zero();
+    Uv dd_lo = Uv::Zero(), dd_hi = Uv::Zero();
+    Soft de = Soft::Zero();
     // Predictor step kept for the corrector.
-    Uv aff_dlam_lo, aff_dlam_hi, aff_dd_lo, aff_dd_hi;
-    Soft aff_deta, aff_de;
+    Uv aff_dlam_lo = Uv::Zero(), aff_dlam_hi = Uv::Zero(), aff_dd_lo = Uv::Zero(),
+       aff_dd_hi = Uv::Zero();
+    Soft aff_deta = Soft::Zero(), aff_de = Soft::Zero();
     // Trial point of the line search.
     Xv x_trial;
     Uv u_trial;
@@ -218,8 +233,8 @@ class StructuredSolver {
     // Strict interiority of the inputs and slacks, and duals that match the barrier parameter. A
     // cold start scales the barrier with the cost gradient, so that the initial duals can balance
     // it (the weights differ by orders of magnitude between instances).
-    const double mu0 = warm ? settings_.warm_barrier
-                            : settings_.initial_barrier * std::max(1.0, cold_gradient_scale());
+    const double mu0 = (warm ? settings_.warm_barrier : settings_.initial_barrier) *
+                       std::max(1.0, cold_gradient_scale());
     const Uv margin = 1e-4 * (ms().input_upper - ms().input_lower);
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
@@ -238,11 +253,12 @@ class StructuredSolver {
       if (k >= 1) {
         const double py = s.x(iy);
         const double slack_floor = 1e-3;
-        s.s_hi = std::max({s.s_hi, py - ms().lateral_max + slack_floor, slack_floor});
-        s.s_lo = std::max({s.s_lo, ms().lateral_min - py + slack_floor, slack_floor});
-        if (!warm) {
-          s.s_hi = std::max(s.s_hi, std::max(0.0, py - ms().lateral_max) + 0.1);
-          s.s_lo = std::max(s.s_lo, std::max(0.0, ms().lateral_min - py) + 0.1);
+        if (warm) {
+          s.s_hi = std::max({s.s_hi, py - ms().lateral_max + slack_floor, slack_floor});
+          s.s_lo = std::max({s.s_lo, ms().lateral_min - py + slack_floor, slack_floor});
+        } else {
+          s.s_hi = std::max(0.0, py - ms().lateral_max) + 0.1;
+          s.s_lo = std::max(0.0, ms().lateral_min - py) + 0.1;
         }
         soft_distances(s.x(iy), s.s_hi, s.s_lo, s.e);
         for (int i = 0; i < 4; ++i) {
@@ -254,7 +270,7 @@ class StructuredSolver {
     }
   }
 
-  // Largest reduced cost gradient |dJ/du| at the cold start, times the mean input range.
+  // Largest reduced cost gradient |dJ/du| at the start point, times the mean input range.
   double cold_gradient_scale() {
     const int n = horizon();
     for (int k = 0; k < n; ++k) {
@@ -286,7 +302,7 @@ class StructuredSolver {
   // ---------------------------------------------------------------- main loop
   void iterate(Clock::time_point t0) {
     const int cap = settings_.real_time_iteration ? 1 : settings_.max_iterations;
-    stalled_ = 0;
+    regularisation_ = 0.0;
     result_.iterations = 0;
     result_.status = Status::max_iterations;
     for (int it = 0;; ++it) {
@@ -366,6 +382,7 @@ class StructuredSolver {
     Uv lam_v = Uv::Zero();
     for (int k = n - 1; k >= 0; --k) {
       Stage& s = stages_[k];
+      s.costate = lam_x;
       const Uv gu = s.gu_cost - s.lam_lo + s.lam_hi + s.b.transpose() * lam_x + lam_v;
       stationarity = std::max(stationarity, gu.cwiseAbs().maxCoeff());
       defect = std::max(defect, s.c.cwiseAbs().maxCoeff());
@@ -388,6 +405,8 @@ class StructuredSolver {
       }
     }
     const double scale = std::max(100.0, multipliers / std::max(count, 1)) / 100.0;
+    kkt_scale_ = scale;
+    stationarity_ = std::max(stationarity / scale, defect);
     return std::max({stationarity / scale, complementarity / scale, defect});
   }
 
@@ -423,8 +442,49 @@ class StructuredSolver {
     }
   }
 
-  // Riccati factorisation (with_factor) and back-substitution for the current gradients.
-  void riccati(bool with_factor) {
+  // Curvature of the dynamics weighted by the costates, by forward differences of the analytic
+  // Jacobians (any model qualifies); symmetrised.
+  void dynamics_curvature() {
+    const int n = horizon();
+    StateJacobian<M> ap;
+    InputJacobian<M> bp;
+    Eigen::Matrix<double, na, na> h;
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      const Xv& lam = s.costate;
+      for (int j = 0; j < na; ++j) {
+        Xv x = s.x;
+        Uv u = s.u;
+        double step;
+        if (j < nx) {
+          step = 1e-7 * std::max(1.0, std::abs(x(j)));
+          x(j) += step;
+        } else {
+          step = 1e-7 * std::max(1.0, std::abs(u(j - nx)));
+          u(j - nx) += step;
+        }
+        problem_.model().jacobians(x, u, ms().dt, ap, bp);
+        h.col(j).template head<nx>() = (ap - s.a).transpose() * lam / step;
+        h.col(j).template tail<nu>() = (bp - s.b).transpose() * lam / step;
+      }
+      h = 0.5 * (h + h.transpose()).eval();
+      s.curv_xx = k == 0 ? Eigen::Matrix<double, nx, nx>::Zero().eval()
+                         : h.template topLeftCorner<nx, nx>().eval();
+      s.curv_ux = k == 0 ? Eigen::Matrix<double, nu, nx>::Zero().eval()
+                         : h.template bottomLeftCorner<nu, nx>().eval();
+      s.curv_uu = h.template bottomRightCorner<nu, nu>();
+      if (!s.curv_xx.allFinite() || !s.curv_ux.allFinite() || !s.curv_uu.allFinite()) {
+        s.curv_xx.setZero();
+        s.curv_ux.setZero();
+        s.curv_uu.setZero();
+      }
+    }
+  }
+
+  // Riccati factorisation (with_factor) and back-substitution for the current gradients. With
+  // the exact Hessian, `regularisation` is added to the input and state Hessians; returns false
+  // when an input Hessian is not positive definite.
+  bool riccati(bool with_factor, double regularisation = 0.0) {
     const int n = horizon();
     {
       Stage& t = stages_[n];
@@ -449,28 +509,40 @@ class StructuredSolver {
         const Eigen::Matrix<double, nu, nu> pvx_b = pvx * s.b;
         Eigen::Matrix<double, nu, nu> quu = bp * s.b + pvx_b.transpose() + pvv;
         quu.diagonal() += s.huu;
-        s.quu.compute(quu);
         s.quz.template leftCols<nx>() = bp * s.a;
         s.quz.template rightCols<nu>() = Eigen::Matrix<double, nu, nu>::Zero();
         s.quz.template rightCols<nu>().diagonal() = -s.hvv;
-        s.gain = -s.quu.solve(s.quz);
+        if (exact_) {
+          quu += s.curv_uu;
+          quu.diagonal().array() += regularisation;
+          s.quz.template leftCols<nx>() += s.curv_ux;
+        }
+        const Eigen::LLT<Eigen::Matrix<double, nu, nu>> llt(quu);
+        if (llt.info() != Eigen::Success) return false;
+        s.quu_inv = quu.inverse();
+        s.gain = -s.quu_inv * s.quz;
         if (k > 0) {
           s.p_mat.setZero();
           s.p_mat.template topLeftCorner<nx, nx>() = s.a.transpose() * pxx * s.a;
           s.p_mat.template topLeftCorner<nx, nx>().diagonal() += s.hxx;
+          if (exact_) {
+            s.p_mat.template topLeftCorner<nx, nx>() += s.curv_xx;
+            s.p_mat.template topLeftCorner<nx, nx>().diagonal().array() += regularisation;
+          }
           s.p_mat.template bottomRightCorner<nu, nu>().diagonal() = s.hvv;
           s.p_mat.noalias() += s.quz.transpose() * s.gain;
           s.p_mat = 0.5 * (s.p_mat + s.p_mat.transpose()).eval();
         }
       }
       const Uv qu = s.qu + s.b.transpose() * y.template head<nx>() + y.template tail<nu>();
-      s.feedforward = -s.quu.solve(qu);
+      s.feedforward = -s.quu_inv * qu;
       if (k > 0) {
         s.p_vec.template head<nx>() = s.qx + s.a.transpose() * y.template head<nx>();
         s.p_vec.template tail<nu>() = s.qv;
         s.p_vec.noalias() += s.quz.transpose() * s.feedforward;
       }
     }
+    return true;
   }
 
   // Forward pass: primal step, slack and dual recovery, for complementarity targets tau.
@@ -538,8 +610,26 @@ class StructuredSolver {
     }
   }
 
+  // Mean complementarity after a step of the given lengths (0, 0: at the current iterate; the
+  // step arrays are then not read, so stale values cannot leak in).
   double mean_complementarity(double alpha_primal, double alpha_dual) const {
     const int n = horizon();
+    if (alpha_primal == 0.0 && alpha_dual == 0.0) {
+      double sum = 0;
+      int m = 0;
+      for (int k = 0; k <= n; ++k) {
+        const Stage& s = stages_[k];
+        if (k < n) {
+          sum += s.d_lo.dot(s.lam_lo) + s.d_hi.dot(s.lam_hi);
+          m += 2 * nu;
+        }
+        if (k >= 1) {
+          sum += s.e.dot(s.eta);
+          m += 4;
+        }
+      }
+      return sum / m;
+    }
     double sum = 0;
     int m = 0;
     for (int k = 0; k <= n; ++k) {
@@ -559,19 +649,61 @@ class StructuredSolver {
 
   // One Mehrotra predictor-corrector Newton step with a merit line search.
   bool newton_step() {
-    const int n = horizon();
     const double mu = mean_complementarity(0, 0);
+    // Far from a solution the costates are poor and the exact Hessian strongly indefinite:
+    // Gauss-Newton until the residual falls below exact_hessian_below.
+    const bool want_exact =
+        settings_.hessian == Settings::Hessian::exact && kkt_ < settings_.exact_hessian_below;
+    if (want_exact) dynamics_curvature();
+    // Levenberg-Marquardt safeguard of the exact Hessian: a step without progress is recomputed
+    // with a larger regularisation; after a few, with the Gauss-Newton Hessian.
+    constexpr int exact_attempts = 4;
+    for (int attempt = 0;; ++attempt) {
+      exact_ = want_exact && attempt < exact_attempts;
+      double alpha_dual = 0;
+      const double alpha = try_step(mu, alpha_dual);
+      if (alpha < 0) return false;
+      if (alpha > 0 || attempt >= exact_attempts) {
+        apply(alpha_dual);
+        if (exact_ && alpha == 1.0) regularisation_ *= 0.1;
+        if (regularisation_ < 1e-9 * hessian_scale()) regularisation_ = 0.0;
+        return true;
+      }
+      regularisation_ = std::max(1e-6 * hessian_scale(), 10.0 * regularisation_);
+    }
+  }
+
+  // Predictor-corrector step and line search; returns the primal step length (negative on
+  // failure) and sets the dual step length.
+  double try_step(double mu, double& alpha_dual) {
+    const int n = horizon();
     // Predictor (affine scaling): targets zero.
     const auto zero_u = [](int, int) { return Uv::Zero().eval(); };
     const auto zero_s = [](int) { return Soft::Zero().eval(); };
+    cost_derivatives();
     assemble(zero_u, zero_s, true);
-    riccati(true);
+    double reg = exact_ ? regularisation_ : 0.0;
+    while (!riccati(true, reg)) {
+      if (!exact_) {
+        fail("the Gauss-Newton input Hessian is not positive definite");
+        return -1.0;
+      }
+      reg = std::max(1e-6 * hessian_scale(), 10.0 * reg);
+      if (reg > 1e12 * hessian_scale()) exact_ = false;
+    }
+    if (exact_) regularisation_ = reg;
     forward(zero_u, zero_s);
+    if (!step_is_finite()) {
+      fail("the predictor step is not finite (ill-conditioned or non-finite problem data)");
+      return -1.0;
+    }
     double ap = 1, ad = 1;
     step_limits(1.0, ap, ad);
     const double mu_aff = mean_complementarity(ap, ad);
     const double sigma = std::clamp(std::pow(mu_aff / mu, 3.0), 0.0, 1.0);
-    const double target = sigma * mu;
+    // Mehrotra's centring, kept from collapsing while the stationarity residual is still large.
+    const double target = std::max({sigma * mu, 1e-2 * mu * (kkt_ > 1.0 ? 1.0 : 0.0),
+                                    std::min(mu, 1e-3 * stationarity_ * kkt_scale_)});
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
       s.aff_dd_lo = s.dd_lo;
@@ -592,21 +724,31 @@ class StructuredSolver {
       return (Soft::Constant(target) - s.aff_de.cwiseProduct(s.aff_deta)).eval();
     };
     assemble(tau_u, tau_s, false);
-    riccati(false);
+    riccati(false, reg);
     forward(tau_u, tau_s);
     if (!step_is_finite()) {
       fail("the Newton step is not finite (ill-conditioned or non-finite problem data)");
-      return false;
+      return -1.0;
     }
     // Towards convergence the steps may go closer to the bounds, but never onto them.
     const double fraction = std::clamp(1.0 - mu, settings_.fraction_to_boundary, 1.0 - 1e-8);
     step_limits(fraction, ap, ad);
+    alpha_dual = ad;
     // The forward pass projects inputs and slacks into the fraction-to-boundary region itself, so
     // the primal step is not cut to the linear step limit (a projected search, as in box-DDP).
     const double alpha = line_search(1.0, target, fraction);
-    apply(ad);
-    if (alpha == 0.0) stalled_ += 1;
-    return true;
+#ifdef HLMPC_TRACE
+    std::fprintf(stderr,
+                 "it kkt=%.3e mu=%.3e sigma=%.3f ap=%.3f ad=%.3f alpha=%.3f reg=%.2e ex=%d\n", kkt_,
+                 mu, sigma, ap, ad, alpha, reg, int(exact_));
+#endif
+    return alpha;
+  }
+
+  double hessian_scale() const {
+    double m = 1.0;
+    for (const Stage& s : stages_) m = std::max({m, s.hxx.maxCoeff(), s.huu.maxCoeff()});
+    return m;
   }
 
   bool step_is_finite() const {
@@ -764,7 +906,10 @@ class StructuredSolver {
   SolveResult<M> result_;
   const MpcInstance<M>* in_ = nullptr;
   double kkt_ = NAN;
-  int stalled_ = 0;
+  double regularisation_ = 0.0;
+  double kkt_scale_ = 1.0;
+  double stationarity_ = 0.0;
+  bool exact_ = false;
   bool has_solution_ = false;
 };
 
