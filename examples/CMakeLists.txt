@@ -8,3 +8,5 @@ target_link_libraries(hlmpc-solve PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_jso
                                           hlmpc_warnings)
 add_executable(hlmpc-closed-loop closed_loop.cpp)
 target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)
+add_executable(hlmpc-custom-model custom_model.cpp)
+target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
