@@ -8,6 +8,9 @@
 #include <vector>
 
 #include "hlmpc/hlmpc.hpp"
+#ifdef HLMPC_HAVE_IPOPT
+#include "hlmpc/solvers/ipopt_solver.hpp"
+#endif
 
 namespace {
 
@@ -101,4 +104,10 @@ BENCHMARK_TEMPLATE(cold, hlmpc::NloptSolver<Car>)->Unit(benchmark::kMillisecond)
 BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::NloptSolver<Car>)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+#ifdef HLMPC_HAVE_IPOPT
+BENCHMARK_TEMPLATE(cold, hlmpc::IpoptSolver<Car>)->Unit(benchmark::kMillisecond)->Iterations(16);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::IpoptSolver<Car>)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
+#endif
 BENCHMARK_MAIN();

@@ -7,6 +7,9 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/json_instance.hpp"
+#ifdef HLMPC_HAVE_IPOPT
+#include "hlmpc/solvers/ipopt_solver.hpp"
+#endif
 
 namespace {
 
@@ -22,6 +25,15 @@ hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
     hlmpc::StructuredSolver<Car> solver(problem, s);
     return solver.solve(item.instance);
   }
+#ifdef HLMPC_HAVE_IPOPT
+  if (solver_name == "ipopt") {
+    hlmpc::IpoptSolverSettings s;
+    if (item.tolerance) s.tolerance = *item.tolerance;
+    if (item.max_iterations) s.max_iterations = *item.max_iterations;
+    hlmpc::IpoptSolver<Car> solver(problem, s);
+    return solver.solve(item.instance);
+  }
+#endif
   hlmpc::NloptSolverSettings s;
   s.algorithm = hlmpc::nlopt_algorithm_from_name(solver_name);
   if (item.tolerance) s.tolerance = *item.tolerance;
@@ -39,7 +51,7 @@ int main(int argc, char** argv) {
   app.add_option("input", input, "JSON file with one instance or an array of them, or - for stdin")
       ->required();
   app.add_option("--solver", solver_override,
-                 "solver for every instance: structured, slsqp, mma, ccsaq, lbfgs, ...");
+                 "solver for every instance: structured, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
   CLI11_PARSE(app, argc, argv);
   try {
     nlohmann::json doc;
@@ -67,9 +79,11 @@ int main(int argc, char** argv) {
       const std::string name = !solver_override.empty() ? solver_override
                                : item.solver            ? *item.solver
                                                         : "structured";
+#ifndef HLMPC_HAVE_IPOPT
       if (name == "ipopt") {
         throw hlmpc::invalid_argument("solver = \"ipopt\": not available in this build");
       }
+#endif
       out.push_back(hlmpc::io::result_to_json(solve_one(problem, item, name)));
     }
     std::cout << (many ? out : out[0]).dump() << "\n";
