@@ -189,6 +189,8 @@ class StructuredSolver {
     Uv aff_dlam_lo = Uv::Zero(), aff_dlam_hi = Uv::Zero(), aff_dd_lo = Uv::Zero(),
        aff_dd_hi = Uv::Zero();
     Soft aff_deta = Soft::Zero(), aff_de = Soft::Zero();
+    // Diagonal of the tracking weight at this stage, for the current instance.
+    Xv tracking_weight = Xv::Zero();
     // Trial point of the line search.
     Xv x_trial;
     Uv u_trial;
@@ -201,6 +203,7 @@ class StructuredSolver {
   // ---------------------------------------------------------------- start point
   void initialise(WarmStart start) {
     const int n = horizon();
+    for (int k = 0; k <= n; ++k) stages_[k].tracking_weight = problem_.tracking_weight(*in_, k);
     const bool warm = has_solution_ && start != WarmStart::cold;
     if (warm && start == WarmStart::shifted) {
       for (int k = 0; k < n; ++k) {
@@ -349,7 +352,7 @@ class StructuredSolver {
     const auto& set = ms();
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
-      const Xv w = problem_.tracking_weight(*in_, k);
+      const Xv& w = s.tracking_weight;
       s.gx_cost = 2.0 * set.state_weight.cwiseProduct(s.x - in_->x_goal) +
                   2.0 * w.cwiseProduct(s.x - in_->tracking.reference);
       s.hxx = 2.0 * (set.state_weight + w);
@@ -765,19 +768,28 @@ class StructuredSolver {
   // Barrier objective (cost + rho * slacks - mu * sum log distances) of the trial point.
   double trial_objective(double mu) const {
     const int n = horizon();
+    const auto& set = ms();
     double value = 0;
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
-      value += problem_.state_cost(*in_, k, s.x_trial);
+      const Xv dg = s.x_trial - in_->x_goal;
+      const Xv dt = s.x_trial - in_->tracking.reference;
+      value +=
+          dg.dot(set.state_weight.cwiseProduct(dg)) + dt.dot(s.tracking_weight.cwiseProduct(dt));
       if (k < n) {
-        value += problem_.input_cost(s.u_trial, k == 0 ? in_->u_prev : stages_[k - 1].u_trial);
-        value -= mu * ((s.u_trial - ms().input_lower).array().log().sum() +
-                       (ms().input_upper - s.u_trial).array().log().sum());
+        const Uv& before = k == 0 ? in_->u_prev : stages_[k - 1].u_trial;
+        const Uv du = s.u_trial - before;
+        value += s.u_trial.dot(set.input_weight.cwiseProduct(s.u_trial)) +
+                 du.dot(set.input_rate_weight.cwiseProduct(du));
+        // One logarithm of the product of the distances (each in (0, range]) instead of 2 nu.
+        const double product =
+            ((s.u_trial - set.input_lower).array() * (set.input_upper - s.u_trial).array()).prod();
+        value -= mu * std::log(product);
       }
       if (k >= 1) {
         Soft e;
         soft_distances(s.x_trial(iy), s.s_hi_trial, s.s_lo_trial, e);
-        value += ms().road_penalty * (s.s_hi_trial + s.s_lo_trial) - mu * e.array().log().sum();
+        value += set.road_penalty * (s.s_hi_trial + s.s_lo_trial) - mu * std::log(e.prod());
       }
     }
     return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
