@@ -31,3 +31,34 @@ void numerical_jacobians(const M& model, const State<M>& x, const Input<M>& u, d
 }
 
 }  // namespace hlmpc
+
+namespace hlmpc {
+
+/// Curvature of the dynamics weighted by a costate: the Hessian of `lambda' step(x, u)` with
+/// respect to `[x; u]`, by forward differences of the model's analytic Jacobians (`a`, `b` are
+/// the Jacobians at (x, u)); symmetrised. Used for exact-Hessian Newton steps with any model.
+template <VehicleModel M>
+Eigen::Matrix<double, M::nx + M::nu, M::nx + M::nu> weighted_dynamics_curvature(
+    const M& model, const State<M>& x, const Input<M>& u, double dt, const State<M>& lambda,
+    const StateJacobian<M>& a, const InputJacobian<M>& b) {
+  constexpr int nx = M::nx, n = M::nx + M::nu;
+  StateJacobian<M> ap;
+  InputJacobian<M> bp;
+  Eigen::Matrix<double, n, n> h;
+  for (int j = 0; j < n; ++j) {
+    State<M> xp = x;
+    Input<M> up = u;
+    const double step = 1e-7 * std::max(1.0, std::abs(j < nx ? x(j) : u(j - nx)));
+    if (j < nx) {
+      xp(j) += step;
+    } else {
+      up(j - nx) += step;
+    }
+    model.jacobians(xp, up, dt, ap, bp);
+    h.col(j).template head<nx>() = (ap - a).transpose() * lambda / step;
+    h.col(j).template tail<M::nu>() = (bp - b).transpose() * lambda / step;
+  }
+  return 0.5 * (h + h.transpose());
+}
+
+}  // namespace hlmpc

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/core/numerical_diff.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
 
@@ -281,27 +282,13 @@ class IpoptNlp : public Ipopt::TNLP {
  private:
   int var(int k, int i) const { return i < nx ? x_index(k) + i : u_index(k) + (i - nx); }
 
-  // d/d(x, u) of [A' lambda; B' lambda] by forward differences of the analytic Jacobians.
   Eigen::Matrix<double, block, block> curvature(const State<M>& x, const Input<M>& u,
                                                 const State<M>& lambda) const {
-    StateJacobian<M> a, ap;
-    InputJacobian<M> b, bp;
-    const double dt = problem_.settings().dt;
-    problem_.model().jacobians(x, u, dt, a, b);
-    Eigen::Matrix<double, block, block> c;
-    for (int j = 0; j < block; ++j) {
-      State<M> xp = x;
-      Input<M> up = u;
-      const double step = 1e-7 * std::max(1.0, std::abs(j < nx ? x(j) : u(j - nx)));
-      if (j < nx)
-        xp(j) += step;
-      else
-        up(j - nx) += step;
-      problem_.model().jacobians(xp, up, dt, ap, bp);
-      c.col(j).template head<nx>() = (ap - a).transpose() * lambda / step;
-      c.col(j).template tail<nu>() = (bp - b).transpose() * lambda / step;
-    }
-    return 0.5 * (c + c.transpose());
+    StateJacobian<M> a;
+    InputJacobian<M> b;
+    problem_.model().jacobians(x, u, problem_.settings().dt, a, b);
+    return weighted_dynamics_curvature(problem_.model(), x, u, problem_.settings().dt, lambda, a,
+                                       b);
   }
 
   const MpcProblem<M>& problem_;

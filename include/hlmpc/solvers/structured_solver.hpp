@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/core/numerical_diff.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
 
@@ -449,28 +450,10 @@ class StructuredSolver {
   // Jacobians (any model qualifies); symmetrised.
   void dynamics_curvature() {
     const int n = horizon();
-    StateJacobian<M> ap;
-    InputJacobian<M> bp;
-    Eigen::Matrix<double, na, na> h;
     for (int k = 0; k < n; ++k) {
       Stage& s = stages_[k];
-      const Xv& lam = s.costate;
-      for (int j = 0; j < na; ++j) {
-        Xv x = s.x;
-        Uv u = s.u;
-        double step;
-        if (j < nx) {
-          step = 1e-7 * std::max(1.0, std::abs(x(j)));
-          x(j) += step;
-        } else {
-          step = 1e-7 * std::max(1.0, std::abs(u(j - nx)));
-          u(j - nx) += step;
-        }
-        problem_.model().jacobians(x, u, ms().dt, ap, bp);
-        h.col(j).template head<nx>() = (ap - s.a).transpose() * lam / step;
-        h.col(j).template tail<nu>() = (bp - s.b).transpose() * lam / step;
-      }
-      h = 0.5 * (h + h.transpose()).eval();
+      const Eigen::Matrix<double, na, na> h =
+          weighted_dynamics_curvature(problem_.model(), s.x, s.u, ms().dt, s.costate, s.a, s.b);
       s.curv_xx = k == 0 ? Eigen::Matrix<double, nx, nx>::Zero().eval()
                          : h.template topLeftCorner<nx, nx>().eval();
       s.curv_ux = k == 0 ? Eigen::Matrix<double, nu, nx>::Zero().eval()
