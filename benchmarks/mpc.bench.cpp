@@ -67,17 +67,33 @@ void cold(benchmark::State& state) {
   percentiles(state, ms, its);
 }
 
-// One closed-loop run per benchmark iteration; each of its 100 warm solves is timed.
+// One closed-loop run per benchmark iteration; each of its 100 warm solves is timed. The executed
+// closed-loop cost (the stage cost of every applied state and input) compares controllers, for
+// example the real-time iteration against the converged one.
 template <class S, bool rti = false>
 void warm_closed_loop(benchmark::State& state) {
   const hlmpc::MpcProblem<Car> problem;
   auto solver = make_solver<S>(problem, rti);
   std::vector<double> ms, its;
+  double executed_cost = 0;
   int seed = 0;
   for (auto _ : state) {
     auto in = lane_change_instance(seed++ % 16);
+    if constexpr (rti) {
+      // Like acados' SQP-RTI, the loop starts from a converged solution, then iterates once per step.
+      auto settings = solver.settings();
+      settings.real_time_iteration = false;
+      solver.set_settings(settings);
+    }
     const auto* r = &solver.solve(in);
+    if constexpr (rti) {
+      auto settings = solver.settings();
+      settings.real_time_iteration = true;
+      solver.set_settings(settings);
+    }
     for (int step = 0; step < 100; ++step) {
+      executed_cost += problem.state_cost(in, 0, in.x0) +
+                       problem.input_cost(hlmpc::Input<Car>(r->u.col(0)), in.u_prev);
       in.u_prev = r->u.col(0);
       in.x0 = problem.model().step(hlmpc::State<Car>(in.x0), hlmpc::Input<Car>(r->u.col(0)), 0.1);
       in.t += 0.1;
@@ -88,6 +104,7 @@ void warm_closed_loop(benchmark::State& state) {
     }
   }
   percentiles(state, ms, its);
+  state.counters["closed_loop_cost"] = executed_cost / static_cast<double>(state.iterations());
 }
 
 }  // namespace
