@@ -36,3 +36,9 @@ if(HLMPC_HAVE_IPOPT AND HLMPC_BUILD_EXAMPLES)
   add_test(NAME solve_json_ipopt COMMAND hlmpc-solve --solver ipopt ${CMAKE_CURRENT_SOURCE_DIR}/data/instance.json)
   set_tests_properties(solve_json_ipopt PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
 endif()
+
+# Counts heap allocations with a replaced operator new, so it is a program of its own.
+add_executable(hlmpc_allocation_tests test_main.cpp solvers/no_allocation.test.cpp)
+target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
+target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+doctest_discover_tests(hlmpc_allocation_tests TEST_PREFIX "allocation: ")

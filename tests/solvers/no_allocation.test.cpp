@@ -1,0 +1,56 @@
+// A separate test program: it replaces the global operator new to count heap allocations, and
+// checks that a warm structured solve allocates nothing.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "../mpc_fixtures.hpp"
+
+namespace {
+std::atomic<long> allocations{0};
+}
+
+void* operator new(std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+TEST_CASE("the allocation counter sees allocations") {
+  const long before = allocations.load();
+  auto* p = new std::vector<int>(10);
+  delete p;
+  CHECK(allocations.load() - before >= 2);
+}
+
+TEST_CASE("the structured solver's solve() does not allocate") {
+  using hlmpc_test::Car;
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::StructuredSolver<Car> solver(problem);
+  std::mt19937_64 rng(3);
+  auto in = hlmpc_test::random_instance(rng, problem.settings());
+  const auto* r = &solver.solve(in);  // cold start, may allocate nothing either
+  int checked = 0;
+  for (int step = 0; step < 30; ++step) {
+    in.u_prev = r->u.col(0);
+    in.x0 = problem.model().step(hlmpc::State<Car>(in.x0), hlmpc::Input<Car>(r->u.col(0)), 0.1);
+    in.t += 0.1;
+    const long before = allocations.load();
+    r = &solver.solve(in, hlmpc::WarmStart::shifted);
+    const long after = allocations.load();
+    if (r->status == hlmpc::Status::converged) {
+      CHECK(after - before == 0);
+      ++checked;
+    }
+  }
+  CHECK(checked >= 20);
+}
