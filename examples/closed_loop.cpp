@@ -2,6 +2,7 @@
 // structured MPC every 0.1 s (warm-started from the shifted solution); the first instance is also
 // solved by NLopt SLSQP for comparison. Prints one line per second and a summary.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -55,4 +56,6 @@ int main() {
   std::printf("closed loop: %d/100 converged, solve time median %.3f ms, max %.3f ms\n", converged,
               times[times.size() / 2], times.back());
   std::printf("final lateral position %.3f m (gap lane centre 2.5 m)\n", in.x0(1));
+  // The check CTest runs: nearly every solve converged and the car ended in the gap lane.
+  return converged >= 95 && std::abs(in.x0(1) - 2.5) < 0.05 ? 0 : 1;
 }

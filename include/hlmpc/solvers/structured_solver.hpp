@@ -220,30 +220,27 @@ class StructuredSolver {
           s.lam_hi = t.lam_hi;
         }
       }
-      Stage& last = stages_[n];
-      last.x = problem_.model().step(Xv(stages_[n - 1].x), Uv(stages_[n - 1].u), ms().dt);
     }
-    if (!warm) {
-      for (int k = 0; k < n; ++k) {
-        stages_[k].u = Uv::Zero().cwiseMax(ms().input_lower).cwiseMin(ms().input_upper);
-      }
+    // Inputs strictly inside their bounds, then states rolled out from the measured x0: the
+    // start is dynamically consistent whatever the start mode (a shifted plan is not, otherwise).
+    const Uv margin = 1e-4 * (ms().input_upper - ms().input_lower);
+    for (int k = 0; k < n; ++k) {
+      Uv& u = stages_[k].u;
+      if (!warm) u.setZero();
+      u = u.cwiseMax(ms().input_lower + margin).cwiseMin(ms().input_upper - margin);
     }
     stages_[0].x = in_->x0;
-    if (!warm) {
-      for (int k = 0; k < n; ++k) {
-        stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
-      }
+    for (int k = 0; k < n; ++k) {
+      stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
     }
     // Strict interiority of the inputs and slacks, and duals that match the barrier parameter. A
     // cold start scales the barrier with the cost gradient, so that the initial duals can balance
     // it (the weights differ by orders of magnitude between instances).
     const double mu0 = (warm ? settings_.warm_barrier : settings_.initial_barrier) *
                        std::max(1.0, cold_gradient_scale());
-    const Uv margin = 1e-4 * (ms().input_upper - ms().input_lower);
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
       if (k < n) {
-        s.u = s.u.cwiseMax(ms().input_lower + margin).cwiseMin(ms().input_upper - margin);
         s.d_lo = s.u - ms().input_lower;
         s.d_hi = ms().input_upper - s.u;
         if (warm) {
@@ -643,25 +640,29 @@ class StructuredSolver {
     if (want_exact) dynamics_curvature();
     // Levenberg-Marquardt safeguard of the exact Hessian: a step without progress is recomputed
     // with a larger regularisation; after a few, with the Gauss-Newton Hessian.
+    // The Mehrotra corrector's direction need not descend on the barrier objective; a step that
+    // makes no progress is recomputed as a plain barrier Newton step (a descent direction with a
+    // positive definite Hessian), then with more regularisation, then with Gauss-Newton.
     constexpr int exact_attempts = 4;
     for (int attempt = 0;; ++attempt) {
-      exact_ = want_exact && attempt < exact_attempts;
+      exact_ = want_exact && attempt <= exact_attempts;
+      const bool corrector = attempt == 0;
       double alpha_dual = 0;
-      const double alpha = try_step(mu, alpha_dual);
+      const double alpha = try_step(mu, alpha_dual, corrector);
       if (alpha < 0) return false;
-      if (alpha > 0 || attempt >= exact_attempts) {
+      if (alpha > 0 || attempt > exact_attempts) {
         apply(alpha_dual);
         if (exact_ && alpha == 1.0) regularisation_ *= 0.1;
         if (regularisation_ < 1e-9 * hessian_scale()) regularisation_ = 0.0;
         return true;
       }
-      regularisation_ = std::max(1e-6 * hessian_scale(), 10.0 * regularisation_);
+      if (attempt >= 1) regularisation_ = std::max(1e-6 * hessian_scale(), 10.0 * regularisation_);
     }
   }
 
   // Predictor-corrector step and line search; returns the primal step length (negative on
   // failure) and sets the dual step length.
-  double try_step(double mu, double& alpha_dual) {
+  double try_step(double mu, double& alpha_dual, bool corrector) {
     const int n = horizon();
     // Predictor (affine scaling): targets zero.
     const auto zero_u = [](int, int) { return Uv::Zero().eval(); };
@@ -700,14 +701,18 @@ class StructuredSolver {
       s.aff_deta = s.deta;
     }
     // Corrector: centred targets with the second-order term.
+    const double second_order = corrector ? 1.0 : 0.0;
     const auto tau_u = [&](int k, int side) {
       const Stage& s = stages_[k];
-      return side == 0 ? (Uv::Constant(target) - s.aff_dd_lo.cwiseProduct(s.aff_dlam_lo)).eval()
-                       : (Uv::Constant(target) - s.aff_dd_hi.cwiseProduct(s.aff_dlam_hi)).eval();
+      return side == 0
+                 ? (Uv::Constant(target) - second_order * s.aff_dd_lo.cwiseProduct(s.aff_dlam_lo))
+                       .eval()
+                 : (Uv::Constant(target) - second_order * s.aff_dd_hi.cwiseProduct(s.aff_dlam_hi))
+                       .eval();
     };
     const auto tau_s = [&](int k) {
       const Stage& s = stages_[k];
-      return (Soft::Constant(target) - s.aff_de.cwiseProduct(s.aff_deta)).eval();
+      return (Soft::Constant(target) - second_order * s.aff_de.cwiseProduct(s.aff_deta)).eval();
     };
     assemble(tau_u, tau_s, false);
     riccati(false, reg);
