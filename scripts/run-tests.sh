@@ -17,5 +17,8 @@ cmake --install "$build" --prefix "$prefix" > /dev/null
 cmake -S examples/consumer -B "$build/consumer" -DCMAKE_PREFIX_PATH="$prefix" > /dev/null
 cmake --build "$build/consumer" -j "$jobs" > /dev/null
 "$build/consumer/hlmpc-consumer"
+cmake -S examples/subdirectory_consumer -B "$build/subdirectory-consumer" > /dev/null
+cmake --build "$build/subdirectory-consumer" -j "$jobs" > /dev/null
+"$build/subdirectory-consumer/hlmpc-subdirectory-consumer"
 cmake --build "$build" --target docs > "$build/doxygen.log" 2>&1 || { cat "$build/doxygen.log"; exit 1; }
-echo "consumer build against the installed package and API docs: ok"
+echo "consumer builds (installed package, add_subdirectory) and API docs: ok"
