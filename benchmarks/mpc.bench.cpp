@@ -80,7 +80,8 @@ void warm_closed_loop(benchmark::State& state) {
   for (auto _ : state) {
     auto in = lane_change_instance(seed++ % 16);
     if constexpr (rti) {
-      // Like acados' SQP-RTI, the loop starts from a converged solution, then iterates once per step.
+      // Like acados' SQP-RTI, the loop starts from a converged solution, then iterates once per
+      // step.
       auto settings = solver.settings();
       settings.real_time_iteration = false;
       solver.set_settings(settings);

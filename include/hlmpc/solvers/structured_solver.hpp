@@ -646,7 +646,8 @@ class StructuredSolver {
     constexpr int exact_attempts = 4;
     for (int attempt = 0;; ++attempt) {
       exact_ = want_exact && attempt <= exact_attempts;
-      const bool corrector = attempt == 0;
+      // A real-time iteration takes the plain barrier step directly: one attempt, no retries.
+      const bool corrector = attempt == 0 && !settings_.real_time_iteration;
       double alpha_dual = 0;
       const double alpha = try_step(mu, alpha_dual, corrector);
       if (alpha < 0) return false;
