@@ -70,6 +70,10 @@ JsonInstance<M> read_instance(const nlohmann::json& j, const MpcSettings<M>& set
       throw invalid_argument(where + "t = " + j["t"].dump() + ": expected a number");
     in.t = j["t"].get<double>();
   }
+  if (j.contains("layout") && !j["layout"].is_string()) {
+    throw invalid_argument(where + "layout = " + j["layout"].dump() +
+                           ": expected \"augmented\" or \"se3\"");
+  }
   const std::string layout = j.contains("layout") ? j["layout"].get<std::string>() : "augmented";
   const auto& zj = j["z"];
   if (!zj.is_array()) throw invalid_argument(where + "z = " + zj.dump() + ": expected an array");

@@ -47,7 +47,8 @@ struct NloptSolverSettings {
 
 /// Parses an NLopt algorithm name such as "slsqp", "LD_SLSQP", "mma", "lbfgs" (case-insensitive);
 /// throws hlmpc::invalid_argument naming the unknown algorithm.
-inline nlopt::algorithm nlopt_algorithm_from_name(std::string name) {
+inline nlopt::algorithm nlopt_algorithm_from_name(const std::string& given) {
+  std::string name = given;
   for (char& c : name) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   if (name.rfind("LD_", 0) != 0) name = "LD_" + name;
   static const std::pair<const char*, nlopt::algorithm> known[] = {
@@ -62,9 +63,9 @@ inline nlopt::algorithm nlopt_algorithm_from_name(std::string name) {
   for (const auto& [n, a] : known) {
     if (name == n) return a;
   }
-  throw invalid_argument(
-      "solver algorithm = \"" + name +
-      "\": unknown; expected one of slsqp, mma, ccsaq, lbfgs, tnewton, var1, var2");
+  throw invalid_argument("solver = \"" + given +
+                         "\": unknown; expected structured, ipopt, or an NLopt algorithm: slsqp, "
+                         "mma, ccsaq, lbfgs, tnewton, tnewton_precond_restart, var1, var2");
 }
 
 /// MPC solver built on NLopt: the inputs are the variables (single shooting, the states are a
