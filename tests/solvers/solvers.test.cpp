@@ -30,7 +30,56 @@ struct ThrowingCar : hlmpc::DynamicBicycle {
   }
 };
 
+// A model that returns NaN above a speed: a broken user model.
+struct NanCar : hlmpc::DynamicBicycle {
+  NanCar() : hlmpc::DynamicBicycle() {}
+  double nan_above = 6.0;
+  template <class T>
+  Eigen::Matrix<T, 6, 1> step(const Eigen::Matrix<T, 6, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
+                              double dt) const {
+    Eigen::Matrix<T, 6, 1> next = hlmpc::DynamicBicycle::step(x, u, dt);
+    if (x(3) > nan_above) next(1) = T(NAN);
+    return next;
+  }
+};
+
 }  // namespace
+
+TEST_CASE("a model that returns NaN never yields a NaN plan marked usable") {
+  hlmpc::MpcInstance<NanCar> in;
+  in.x0 << 30, -2.5, 0, 5, 0, 0;
+  in.x_goal << 60, -2.5, 0, 10, 0, 0;  // wants to accelerate past the NaN speed
+  SUBCASE("NaN beyond the start: the solver keeps away from it or fails, never passes NaN on") {
+    const hlmpc::MpcProblem<NanCar> problem;
+    hlmpc::StructuredSolver<NanCar> structured(problem);
+    const auto& a = structured.solve(in);
+    CHECK((a.status == hlmpc::Status::failed || (a.usable() && a.x.allFinite())));
+    hlmpc::NloptSolver<NanCar> slsqp(problem);
+    const auto& b = slsqp.solve(in);
+    CHECK((b.status == hlmpc::Status::failed || (b.usable() && b.x.allFinite())));
+  }
+  SUBCASE("NaN at the start: failed with a message") {
+    NanCar broken;
+    broken.nan_above = 4.0;
+    const hlmpc::MpcProblem<NanCar> problem(broken);
+    hlmpc::StructuredSolver<NanCar> structured(problem);
+    const auto& a = structured.solve(in);
+    CHECK(a.status == hlmpc::Status::failed);
+    CHECK_FALSE(a.usable());
+    CHECK(a.message.find("non-finite") != std::string::npos);
+  }
+}
+
+TEST_CASE("NLopt respects a deadline and reports it") {
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::NloptSolverSettings s;
+  s.deadline = 0.005;
+  hlmpc::NloptSolver<Car> slsqp(problem, s);
+  const auto& r = slsqp.solve(he_like_instance(problem.settings()));
+  CHECK(r.status == hlmpc::Status::deadline);
+  CHECK(r.usable());
+  CHECK(r.solve_time < 0.5);
+}
 
 TEST_CASE("solvers satisfy the Solver concept") {
   static_assert(hlmpc::Solver<hlmpc::StructuredSolver<Car>>);
