@@ -269,3 +269,44 @@ TEST_CASE("the kinematic model solves with the same solver (lane change, 1000 it
   CHECK(r.status == hlmpc::Status::converged);
   CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);
 }
+
+TEST_CASE("stress: extreme random instances give a status, finite plans and inputs in bounds") {
+  // Speeds near 0, any heading, off-road starts, negative and huge weights, t_tra far outside
+  // the horizon. docs/mpc.md reports the status counts of a 2000-instance run of this generator.
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::StructuredSolverSettings settings;
+  settings.max_iterations = 100;
+  hlmpc::StructuredSolver<Car> solver(problem, settings);
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int converged = 0;
+  for (int i = 0; i < 150; ++i) {
+    hlmpc::MpcInstance<Car> in;
+    in.x0 << 100 * unit(rng), -6 + 12 * unit(rng), -3 + 6 * unit(rng), 15 * unit(rng) * unit(rng),
+        -2 + 4 * unit(rng), -1 + 2 * unit(rng);
+    in.u_prev << -6 + 9 * unit(rng), -0.6 + 1.2 * unit(rng);
+    in.t = 15 * unit(rng);
+    in.x_goal << 100 * unit(rng), 2.5, 0, 8 * unit(rng), 0, 0;
+    Eigen::VectorXd z(13);
+    const double scale[6] = {100, 10, 2, 15, 2, 2};
+    for (int j = 0; j < 6; ++j) z(j) = scale[j] * (2 * unit(rng) - 1);
+    for (int j = 6; j < 12; ++j) {
+      z(j) = (unit(rng) < 0.1 ? -1 : 1) * std::pow(10.0, -2 + 5 * unit(rng));
+    }
+    z(12) = -20 + 60 * unit(rng);
+    in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+    const auto& r = solver.solve(in);
+    converged += r.status == hlmpc::Status::converged;
+    if (r.status == hlmpc::Status::failed) {
+      CHECK_FALSE(r.usable());
+      continue;
+    }
+    REQUIRE(r.usable());
+    CHECK(r.x.allFinite());
+    for (int k = 0; k < problem.horizon(); ++k) {
+      CHECK((r.u.col(k).array() >= problem.settings().input_lower.array()).all());
+      CHECK((r.u.col(k).array() <= problem.settings().input_upper.array()).all());
+    }
+  }
+  CHECK(converged > 0);
+}

@@ -464,9 +464,9 @@ class StructuredSolver {
     }
   }
 
-  // Riccati factorisation (with_factor) and back-substitution for the current gradients. With
-  // the exact Hessian, `regularisation` is added to the input and state Hessians; returns false
-  // when an input Hessian is not positive definite.
+  // Riccati factorisation (with_factor) and back-substitution for the current gradients;
+  // `regularisation` is added to the input and state Hessians. Returns false when an input
+  // Hessian is not positive definite.
   bool riccati(bool with_factor, double regularisation = 0.0) {
     const int n = horizon();
     {
@@ -497,9 +497,9 @@ class StructuredSolver {
         s.quz.template rightCols<nu>().diagonal() = -s.hvv;
         if (exact_) {
           quu += s.curv_uu;
-          quu.diagonal().array() += regularisation;
           s.quz.template leftCols<nx>() += s.curv_ux;
         }
+        quu.diagonal().array() += regularisation;
         const Eigen::LLT<Eigen::Matrix<double, nu, nu>> llt(quu);
         if (llt.info() != Eigen::Success) return false;
         s.quu_inv = quu.inverse();
@@ -508,10 +508,8 @@ class StructuredSolver {
           s.p_mat.setZero();
           s.p_mat.template topLeftCorner<nx, nx>() = s.a.transpose() * pxx * s.a;
           s.p_mat.template topLeftCorner<nx, nx>().diagonal() += s.hxx;
-          if (exact_) {
-            s.p_mat.template topLeftCorner<nx, nx>() += s.curv_xx;
-            s.p_mat.template topLeftCorner<nx, nx>().diagonal().array() += regularisation;
-          }
+          if (exact_) s.p_mat.template topLeftCorner<nx, nx>() += s.curv_xx;
+          s.p_mat.template topLeftCorner<nx, nx>().diagonal().array() += regularisation;
           s.p_mat.template bottomRightCorner<nu, nu>().diagonal() = s.hvv;
           s.p_mat.noalias() += s.quz.transpose() * s.gain;
           s.p_mat = 0.5 * (s.p_mat + s.p_mat.transpose()).eval();
@@ -670,14 +668,20 @@ class StructuredSolver {
     const auto zero_s = [](int) { return Soft::Zero().eval(); };
     cost_derivatives();
     assemble(zero_u, zero_s, true);
+    // Regularise until the input Hessians are positive definite: the exact Hessian may be
+    // indefinite, and round-off in the Riccati recursion can make even Gauss-Newton's lose it
+    // when barrier terms are huge.
     double reg = exact_ ? regularisation_ : 0.0;
     while (!riccati(true, reg)) {
-      if (!exact_) {
-        fail("the Gauss-Newton input Hessian is not positive definite");
-        return -1.0;
-      }
       reg = std::max(1e-6 * hessian_scale(), 10.0 * reg);
-      if (reg > 1e12 * hessian_scale()) exact_ = false;
+      if (reg > 1e12 * hessian_scale()) {
+        if (!exact_) {
+          fail("the input Hessian is not positive definite, even regularised");
+          return -1.0;
+        }
+        exact_ = false;
+        reg = 0.0;
+      }
     }
     if (exact_) regularisation_ = reg;
     forward(zero_u, zero_s);
@@ -716,7 +720,7 @@ class StructuredSolver {
       return (Soft::Constant(target) - second_order * s.aff_de.cwiseProduct(s.aff_deta)).eval();
     };
     assemble(tau_u, tau_s, false);
-    riccati(false, reg);
+    riccati(false, reg);  // the same factorisation: the regularisation must match
     forward(tau_u, tau_s);
     if (!step_is_finite()) {
       fail("the Newton step is not finite (ill-conditioned or non-finite problem data)");
