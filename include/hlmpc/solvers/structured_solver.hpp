@@ -733,11 +733,6 @@ class StructuredSolver {
     // The forward pass projects inputs and slacks into the fraction-to-boundary region itself, so
     // the primal step is not cut to the linear step limit (a projected search, as in box-DDP).
     const double alpha = line_search(1.0, target, fraction);
-#ifdef HLMPC_TRACE
-    std::fprintf(stderr,
-                 "it kkt=%.3e mu=%.3e sigma=%.3f ap=%.3f ad=%.3f alpha=%.3f reg=%.2e ex=%d\n", kkt_,
-                 mu, sigma, ap, ad, alpha, reg, int(exact_));
-#endif
     return alpha;
   }
 
