@@ -244,9 +244,9 @@ TEST_CASE("an exception inside the model becomes a failed status with its messag
   CHECK(b.message.find("user model broke") != std::string::npos);
 }
 
-// Known defect (docs/mpc.md): on this instance the structured solver stalls above tolerance
-// within its default cap. Kept visible as may_fail, not hidden.
-TEST_CASE("kinematic lane keeping converges within the default cap" * doctest::may_fail()) {
+// This instance stalled above tolerance while the exact Hessian started only below a residual of
+// 1e-2 (Gauss-Newton converges linearly here); it converges in 88 iterations with the default 1.
+TEST_CASE("kinematic lane keeping converges within the default cap") {
   const hlmpc::MpcProblem<hlmpc::KinematicBicycle> problem;
   hlmpc::StructuredSolver<hlmpc::KinematicBicycle> solver(problem);
   hlmpc::MpcInstance<hlmpc::KinematicBicycle> in;

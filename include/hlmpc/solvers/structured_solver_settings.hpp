@@ -18,7 +18,7 @@ struct StructuredSolverSettings {
            ///< model's analytic Jacobians), regularised where it is not positive definite
   };
   Hessian hessian = Hessian::exact;   ///< Hessian of the Newton steps
-  double exact_hessian_below = 1e-2;  ///< KKT residual below which the exact Hessian is used
+  double exact_hessian_below = 1.0;  ///< KKT residual below which the exact Hessian is used
   int max_iterations = 200;  ///< iteration cap (each iteration is one Riccati factorisation)
   double tolerance = 1e-6;   ///< KKT residual for convergence (docs/mpc.md defines its scaling)
   double deadline = std::numeric_limits<double>::infinity();  ///< wall-clock limit per solve [s]
