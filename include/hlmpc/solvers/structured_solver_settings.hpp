@@ -17,7 +17,7 @@ struct StructuredSolverSettings {
     exact  ///< plus the dynamics' curvature weighted by the costates (finite differences of the
            ///< model's analytic Jacobians), regularised where it is not positive definite
   };
-  Hessian hessian = Hessian::exact;   ///< Hessian of the Newton steps
+  Hessian hessian = Hessian::exact;  ///< Hessian of the Newton steps
   double exact_hessian_below = 1.0;  ///< KKT residual below which the exact Hessian is used
   int max_iterations = 200;  ///< iteration cap (each iteration is one Riccati factorisation)
   double tolerance = 1e-6;   ///< KKT residual for convergence (docs/mpc.md defines its scaling)
