@@ -34,6 +34,14 @@ void require_finite_entries(const V& v, const char* name) {
     }
   }
 }
+
+/// Validates the stopping criteria every solver's settings share: an iteration cap of at least 1,
+/// a positive finite tolerance, a non-negative deadline (infinity allowed) [s].
+inline void require_stopping_criteria(int max_iterations, double tolerance, double deadline) {
+  require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
+  require(std::isfinite(tolerance) && tolerance > 0, "tolerance", tolerance, "must be positive");
+  require(!std::isnan(deadline) && deadline >= 0, "deadline", deadline, "must be non-negative");
+}
 }  // namespace detail
 
 }  // namespace hlmpc

@@ -30,13 +30,7 @@ struct IpoptSolverSettings {
   bool exact_hessian = true;  ///< exact Lagrangian Hessian (else IPOPT's limited-memory BFGS)
 
   /// Throws hlmpc::invalid_argument naming the first bad field.
-  void validate() const {
-    detail::require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
-    detail::require(std::isfinite(tolerance) && tolerance > 0, "tolerance", tolerance,
-                    "must be positive");
-    detail::require(!std::isnan(deadline) && deadline >= 0, "deadline", deadline,
-                    "must be non-negative");
-  }
+  void validate() const { detail::require_stopping_criteria(max_iterations, tolerance, deadline); }
 };
 
 namespace detail {

@@ -33,11 +33,7 @@ struct NloptSolverSettings {
 
   /// Throws hlmpc::invalid_argument naming the first bad field.
   void validate() const {
-    detail::require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
-    detail::require(std::isfinite(tolerance) && tolerance > 0, "tolerance", tolerance,
-                    "must be positive");
-    detail::require(!std::isnan(deadline) && deadline >= 0, "deadline", deadline,
-                    "must be non-negative");
+    detail::require_stopping_criteria(max_iterations, tolerance, deadline);
     detail::require(max_working_set_rounds >= 1, "max_working_set_rounds", max_working_set_rounds,
                     "must be at least 1");
     detail::require(working_set_margin >= 0, "working_set_margin", working_set_margin,

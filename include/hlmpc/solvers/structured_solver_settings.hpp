@@ -30,11 +30,7 @@ struct StructuredSolverSettings {
 
   /// Throws hlmpc::invalid_argument naming the first bad field.
   void validate() const {
-    detail::require(max_iterations >= 1, "max_iterations", max_iterations, "must be at least 1");
-    detail::require(std::isfinite(tolerance) && tolerance > 0, "tolerance", tolerance,
-                    "must be positive");
-    detail::require(!std::isnan(deadline) && deadline >= 0, "deadline", deadline,
-                    "must be non-negative");
+    detail::require_stopping_criteria(max_iterations, tolerance, deadline);
     detail::require(std::isfinite(initial_barrier) && initial_barrier > 0, "initial_barrier",
                     initial_barrier, "must be positive");
     detail::require(std::isfinite(warm_barrier) && warm_barrier > 0, "warm_barrier", warm_barrier,
