@@ -19,6 +19,7 @@ endif()
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(NLopt 2.7 REQUIRED)
+find_package(Threads REQUIRED)
 
 add_library(hlmpc INTERFACE)
 add_library(hlmpc::hlmpc ALIAS hlmpc)
@@ -26,7 +27,7 @@ target_compile_features(hlmpc INTERFACE cxx_std_20)
 target_include_directories(hlmpc INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(hlmpc INTERFACE Eigen3::Eigen NLopt::nlopt)
+target_link_libraries(hlmpc INTERFACE Eigen3::Eigen NLopt::nlopt Threads::Threads)
 
 # IPOPT is an optional, separately linked back end (header hlmpc/solvers/ipopt_solver.hpp).
 include(cmake/FindIpoptTarget.cmake)

@@ -13,3 +13,9 @@ add_executable(hlmpc-closed-loop closed_loop.cpp)
 target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
+add_executable(hlmpc-eval eval.cpp)
+target_link_libraries(hlmpc-eval PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
+                                         hlmpc_warnings)
+add_executable(hlmpc-episode episode.cpp)
+target_link_libraries(hlmpc-episode PRIVATE hlmpc::hlmpc CLI11::CLI11
+                                            nlohmann_json::nlohmann_json hlmpc_warnings)

@@ -5,6 +5,8 @@ set(HLMPC_TEST_SOURCES
   models/models.test.cpp
   mpc/mpc.test.cpp
   solvers/solvers.test.cpp
+  scenario/scenario.test.cpp
+  closed_loop/closed_loop.test.cpp
 )
 
 add_executable(hlmpc_tests test_main.cpp ${HLMPC_TEST_SOURCES})
@@ -22,6 +24,39 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(solve_json_bad_value PROPERTIES WILL_FAIL TRUE)
   add_test(NAME solve_json_bad_value_message COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_instance.json)
   set_tests_properties(solve_json_bad_value_message PROPERTIES PASS_REGULAR_EXPRESSION "instance 1: z\\[11\\] = \"x\"")
+
+  add_test(NAME eval_short COMMAND hlmpc-eval --method mpc-he --trials 4 --threads 2 --seed 3
+                                   --json ${CMAKE_CURRENT_BINARY_DIR}/eval_short.json)
+  set_tests_properties(eval_short PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE +4 ")
+  add_test(NAME eval_reference_scenario COMMAND hlmpc-eval --method mpc-he --trials 2 --scenario reference --curriculum 1)
+  set_tests_properties(eval_reference_scenario PROPERTIES PASS_REGULAR_EXPRESSION "scenario reference, curriculum 1")
+  add_test(NAME eval_needs_policy COMMAND hlmpc-eval --method mpc-crl --trials 2)
+  set_tests_properties(eval_needs_policy PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME eval_needs_policy_message COMMAND hlmpc-eval --method mpc-crl --trials 2)
+  set_tests_properties(eval_needs_policy_message PROPERTIES PASS_REGULAR_EXPRESSION "needs --policy")
+  add_test(NAME eval_bad_trials COMMAND hlmpc-eval --method mpc-he --trials 0)
+  set_tests_properties(eval_bad_trials PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME eval_bad_method COMMAND hlmpc-eval --method mpc-xx)
+  set_tests_properties(eval_bad_method PROPERTIES WILL_FAIL TRUE)
+
+  # One episode, plotted by the repository's script where Python has matplotlib.
+  find_program(HLMPC_PLOT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT HLMPC_PLOT_PYTHON)
+    find_program(HLMPC_PLOT_PYTHON NAMES python3)
+  endif()
+  set(episode_dir ${CMAKE_CURRENT_BINARY_DIR}/episode_test)
+  add_test(NAME episode_csv COMMAND hlmpc-episode --method mpc-he --seed 1 --trial 4 --out ${episode_dir})
+  set_tests_properties(episode_csv PROPERTIES FIXTURES_SETUP episode PASS_REGULAR_EXPRESSION "MPC-HE, success")
+  if(HLMPC_PLOT_PYTHON)
+    execute_process(COMMAND ${HLMPC_PLOT_PYTHON} -c "import matplotlib"
+                    RESULT_VARIABLE matplotlib_missing OUTPUT_QUIET ERROR_QUIET)
+  endif()
+  if(HLMPC_PLOT_PYTHON AND NOT matplotlib_missing)
+    add_test(NAME episode_plot COMMAND ${HLMPC_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plot_episode.py ${episode_dir})
+    set_tests_properties(episode_plot PROPERTIES FIXTURES_REQUIRED episode PASS_REGULAR_EXPRESSION "keyframes.png")
+  else()
+    message(STATUS "python3 with matplotlib not found: the episode plotting test is skipped")
+  endif()
 endif()
 
 # The optional IPOPT back end.

@@ -2,9 +2,15 @@
 /// Umbrella header: everything in hlmpc that needs no optional dependency (IPOPT is separate).
 #pragma once
 
+#include "hlmpc/closed_loop/controller.hpp"
+#include "hlmpc/closed_loop/decision.hpp"
+#include "hlmpc/closed_loop/episode.hpp"
+#include "hlmpc/closed_loop/evaluation.hpp"
+#include "hlmpc/closed_loop/statistics.hpp"
 #include "hlmpc/core/concepts.hpp"
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/core/numerical_diff.hpp"
+#include "hlmpc/core/random.hpp"
 #include "hlmpc/core/status.hpp"
 #include "hlmpc/core/types.hpp"
 #include "hlmpc/models/dynamic_bicycle.hpp"
@@ -15,5 +21,9 @@
 #include "hlmpc/mpc/solve_result.hpp"
 #include "hlmpc/mpc/solver_concept.hpp"
 #include "hlmpc/mpc/tracking.hpp"
+#include "hlmpc/scenario/geometry.hpp"
+#include "hlmpc/scenario/lane_change_scenario.hpp"
+#include "hlmpc/scenario/reference_scenario.hpp"
+#include "hlmpc/scenario/scenario_concept.hpp"
 #include "hlmpc/solvers/nlopt_solver.hpp"
 #include "hlmpc/solvers/structured_solver.hpp"

@@ -1,0 +1,138 @@
+// hlmpc-episode: runs one closed-loop episode and writes it as CSV for the plotting script
+// (scripts/plot_episode.py): DIR/episode.csv (one row per step), DIR/plan.csv (the planned
+// trajectory of every step), DIR/traffic.csv (every obstacle at every step), DIR/scene.json.
+// The scenario is trial --trial of an evaluation seeded with --seed, so that any trial of
+// hlmpc-eval can be replayed.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "hlmpc/io/atomic_file.hpp"
+#include "program_support.hpp"
+
+namespace {
+
+using namespace programs;
+
+std::string obstacle_kind(hlmpc::Obstacle::Kind k) {
+  switch (k) {
+    case hlmpc::Obstacle::Kind::flow:
+      return "flow";
+    case hlmpc::Obstacle::Kind::front:
+      return "front";
+    case hlmpc::Obstacle::Kind::dead_end:
+      return "dead_end";
+  }
+  return "?";
+}
+
+struct Tables {
+  std::string episode, plan, traffic;
+};
+
+Tables tables(const hlmpc::Episode<Car>& ep) {
+  std::ostringstream e, p, t;
+  e << "step,t,px,py,phi,vx,vy,omega,a,delta,source,status,iterations,solve_ms,contact,chance_x,"
+       "chance_vx\n";
+  p << "step,k,px,py,phi,vx\n";
+  t << "step,t,id,kind,x,y,heading,length,width,speed\n";
+  for (std::size_t s = 0; s < ep.log.size(); ++s) {
+    const auto& r = ep.log[s];
+    e << s << "," << cell(r.time);
+    for (int i = 0; i < Car::nx; ++i) e << "," << cell(r.x(i));
+    e << "," << cell(r.control.u(0)) << "," << cell(r.control.u(1)) << ","
+      << hlmpc::to_string(r.control.source) << "," << hlmpc::to_string(r.control.status) << ","
+      << r.control.iterations << "," << cell(1e3 * r.control.solve_time) << ","
+      << hlmpc::to_string(r.contact) << "," << cell(r.chance.x) << "," << cell(r.chance.speed)
+      << "\n";
+    for (int k = 0; k < r.plan.cols(); ++k) {
+      p << s << "," << k << "," << cell(r.plan(0, k)) << "," << cell(r.plan(1, k)) << ","
+        << cell(r.plan(2, k)) << "," << cell(r.plan(3, k)) << "\n";
+    }
+    for (std::size_t id = 0; id < r.traffic.size(); ++id) {
+      const auto& o = r.traffic[id];
+      t << s << "," << cell(r.time) << "," << id << "," << obstacle_kind(o.kind) << ","
+        << cell(o.body.x) << "," << cell(o.body.y) << "," << cell(o.body.heading) << ","
+        << cell(o.body.length) << "," << cell(o.body.width) << "," << cell(o.speed) << "\n";
+    }
+  }
+  // The final state, after the last input, closes the executed trajectory.
+  e << ep.log.size() << "," << cell(ep.duration);
+  for (int i = 0; i < Car::nx; ++i) e << "," << cell(ep.final_state(i));
+  e << ",,,end,,,,,,\n";
+  return {e.str(), p.str(), t.str()};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Run one closed-loop lane-change episode and write it as CSV for plotting."};
+  CommonOptions o;
+  std::uint64_t seed = 1;
+  int trial = 0;
+  std::string out;
+  add_common_options(app, o);
+  app.add_option("--seed", seed, "evaluation seed (as in hlmpc-eval)")->capture_default_str();
+  app.add_option("--trial", trial, "trial index of that evaluation")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--out", out, "output directory (created)")->required();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    require_decision_source(o);
+    std::filesystem::create_directories(out);
+    return with_scenario(o, [&](auto* tag, const auto& settings) {
+      using Sc = std::remove_pointer_t<decltype(tag)>;
+      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      hlmpc::StructuredSolverSettings ss;
+      ss.max_iterations = o.max_iterations;
+      Solver solver(problem, ss);
+      hlmpc::MpcController<Solver> controller(solver);
+      Sc scenario(settings, hlmpc::trial_seed(seed, trial));
+      hlmpc::HumanExpert expert;
+      expert.state_weight = problem.settings().state_weight;
+      const Eigen::VectorXd z = expert.decide(hlmpc::observe(scenario, scenario.ego_start()));
+      const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+      hlmpc::EpisodeOptions eo;
+      eo.record = true;
+      const hlmpc::Episode<Car> ep = hlmpc::run_episode(scenario, controller, tracking, eo);
+
+      const std::filesystem::path dir(out);
+      const Tables t = tables(ep);
+      hlmpc::write_file_atomically(dir / "episode.csv", t.episode);
+      hlmpc::write_file_atomically(dir / "plan.csv", t.plan);
+      hlmpc::write_file_atomically(dir / "traffic.csv", t.traffic);
+      nlohmann::json scene;
+      scene["method"] = display_name(o.method);
+      scene["scenario"] = o.scenario;
+      scene["curriculum"] = o.curriculum;
+      scene["seed"] = seed;
+      scene["trial"] = trial;
+      scene["scenario_seed"] = hlmpc::trial_seed(seed, trial);
+      scene["outcome"] = hlmpc::to_string(ep.outcome);
+      scene["duration_s"] = ep.duration;
+      scene["first_contact"] = hlmpc::to_string(ep.first_contact);
+      if (std::isfinite(ep.first_contact_time))
+        scene["first_contact_time_s"] = ep.first_contact_time;
+      scene["lane_lines"] =
+          std::vector<double>(scenario.lane_lines().begin(), scenario.lane_lines().end());
+      scene["lateral_bounds"] = {problem.settings().lateral_min, problem.settings().lateral_max};
+      scene["z"] = std::vector<double>(z.data(), z.data() + z.size());
+      scene["input_bounds"] = {
+          {problem.settings().input_lower(0), problem.settings().input_upper(0)},
+          {problem.settings().input_lower(1), problem.settings().input_upper(1)}};
+      hlmpc::write_file_atomically(dir / "scene.json", scene.dump(2) + "\n");
+      std::printf(
+          "%s, %s after %.1f s (%d steps, %d fallback); wrote %s/{episode,plan,traffic}.csv\n",
+          display_name(o.method).c_str(), std::string(hlmpc::to_string(ep.outcome)).c_str(),
+          ep.duration, ep.steps, ep.fallback_steps, out.c_str());
+      std::printf("plot: python3 scripts/plot_episode.py %s\n", out.c_str());
+      return 0;
+    });
+  } catch (const std::exception& e) {
+    std::cerr << "hlmpc-episode: " << e.what() << "\n";
+    return 2;
+  }
+}

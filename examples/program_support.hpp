@@ -1,0 +1,133 @@
+// Shared by the hlmpc programs: method names, scenario selection, the progress line, CSV cells.
+#pragma once
+
+#include <unistd.h>
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "hlmpc/hlmpc.hpp"
+
+namespace programs {
+
+using Car = hlmpc::DynamicBicycle;
+using Solver = hlmpc::StructuredSolver<Car>;
+
+/// The methods of the paper's Table I.
+enum class Method { he, crl, rl, se3_crl };
+
+inline const std::map<std::string, Method>& method_names() {
+  static const std::map<std::string, Method> names{{"mpc-he", Method::he},
+                                                   {"mpc-crl", Method::crl},
+                                                   {"mpc-rl", Method::rl},
+                                                   {"mpc-se3-crl", Method::se3_crl}};
+  return names;
+}
+
+inline std::string display_name(Method m) {
+  switch (m) {
+    case Method::he:
+      return "MPC-HE";
+    case Method::crl:
+      return "MPC-CRL";
+    case Method::rl:
+      return "MPC-RL";
+    case Method::se3_crl:
+      return "MPC-SE3-CRL";
+  }
+  return "?";
+}
+
+/// Options every closed-loop program takes.
+struct CommonOptions {
+  Method method = Method::he;
+  std::string policy;
+  std::string scenario = "paper";
+  int curriculum = 3;
+  int max_iterations = 200;
+};
+
+inline void add_common_options(CLI::App& app, CommonOptions& o) {
+  app.add_option_function<std::string>(
+         "--method", [&o](const std::string& name) { o.method = method_names().at(name); },
+         "mpc-he, mpc-crl, mpc-rl or mpc-se3-crl")
+      ->required()
+      ->check(CLI::IsMember({"mpc-he", "mpc-crl", "mpc-rl", "mpc-se3-crl"}));
+  app.add_option("--policy", o.policy, "policy file (needed by the learned methods)");
+  app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
+      ->check(CLI::IsMember({"paper", "reference"}))
+      ->capture_default_str();
+  app.add_option("--curriculum", o.curriculum, "scenario setting 1, 2 or 3")
+      ->check(CLI::Range(1, 3))
+      ->capture_default_str();
+  app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+}
+
+/// Throws std::invalid_argument for a learned method (until policies land with the learning
+/// issue): with no --policy, says that one is needed.
+inline void require_decision_source(const CommonOptions& o) {
+  if (o.method == Method::he) return;
+  const std::string name = display_name(o.method);
+  if (o.policy.empty()) {
+    throw std::invalid_argument("--method " + name + " needs --policy FILE (a trained policy)");
+  }
+  throw std::invalid_argument("--policy " + o.policy +
+                              ": policy files are not supported yet (they land with "
+                              "hlmpc-train, the learning issue); only mpc-he runs");
+}
+
+/// Calls f(Sc{}) with the scenario type named by `name` ("paper" or "reference") — the tag
+/// argument carries the type; f receives the curriculum's settings as its second argument.
+template <class F>
+int with_scenario(const CommonOptions& o, F&& f) {
+  if (o.scenario == "reference") {
+    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
+             hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum));
+  }
+  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
+           hlmpc::LaneChangeSettings::curriculum(o.curriculum));
+}
+
+/// A progress line on stderr, "label done/total, rate/s, ETA", redrawn at most 4 times a second.
+class ProgressLine {
+ public:
+  ProgressLine(std::string label, std::string unit)
+      : label_(std::move(label)), unit_(std::move(unit)) {}
+  void update(int done, int total) {
+    const auto now = std::chrono::steady_clock::now();
+    // On a terminal the line is redrawn in place; in a log, one line every 10 s.
+    const auto every = tty_ ? std::chrono::milliseconds(250) : std::chrono::milliseconds(10000);
+    if (done < total && now - last_ < every) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? done / elapsed : 0.0;
+    const double eta = rate > 0 ? (total - done) / rate : 0.0;
+    std::fprintf(stderr, "%s%s %d/%d, %.1f %s/s, ETA %.0f s%s", tty_ ? "\r" : "", label_.c_str(),
+                 done, total, rate, unit_.c_str(), eta, tty_ ? "   " : "\n");
+    if (done == total && tty_) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  std::string label_, unit_;
+  bool tty_ = ::isatty(2) != 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_{};
+};
+
+/// A double as a CSV/JSON-safe number: shortest round-trip form; "nan" never appears in CSV
+/// (empty cell instead).
+inline std::string cell(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+}  // namespace programs

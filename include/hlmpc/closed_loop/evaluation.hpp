@@ -1,0 +1,162 @@
+/// @file
+/// The evaluation harness: N seeded closed-loop trials of one method, in parallel threads, with
+/// success / collision / time-out rates and solve-time statistics.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "hlmpc/closed_loop/decision.hpp"
+#include "hlmpc/closed_loop/episode.hpp"
+#include "hlmpc/closed_loop/statistics.hpp"
+#include "hlmpc/core/random.hpp"
+
+namespace hlmpc {
+
+/// Options of an evaluation.
+struct EvaluationOptions {
+  int trials = 100;        ///< number of episodes
+  std::uint64_t seed = 1;  ///< trial i plays the scenario sampled from `trial_seed(seed, i)`
+  int threads = 0;         ///< worker threads; 0: one per hardware thread
+  EpisodeOptions episode;  ///< per-episode options
+  /// Called after each finished trial with (finished, total), from a worker thread, serialised.
+  std::function<void(int, int)> progress;
+};
+
+/// The scenario seed of trial `trial` of an evaluation seeded with `seed`: every method evaluated
+/// with the same seed sees the same scenarios.
+constexpr std::uint64_t trial_seed(std::uint64_t seed, int trial) {
+  return derive_seed(seed, static_cast<std::uint64_t>(trial));
+}
+
+/// One trial of an evaluation.
+struct TrialRecord {
+  int trial = 0;                          ///< index
+  std::uint64_t seed = 0;                 ///< its scenario seed
+  Outcome outcome = Outcome::timeout;     ///< how it ended
+  double duration = 0.0;                  ///< episode time [s]
+  int steps = 0;                          ///< control steps
+  int fallback_steps = 0;                 ///< steps not driven by this step's solution
+  int collision_steps = 0;                ///< steps ending in contact
+  Contact first_contact = Contact::none;  ///< what was touched first
+  double first_contact_time = NAN;        ///< [s]
+  int converged_steps = 0;                ///< solves that converged
+  Eigen::VectorXd z;                      ///< the decision vector used
+  std::vector<double> solve_times;        ///< per step [s]
+};
+
+/// Aggregate of an evaluation. Everything but the timings is independent of the thread count.
+struct Evaluation {
+  std::vector<TrialRecord> trials;  ///< in trial order
+  double wall_time = 0.0;           ///< [s]
+
+  /// Number of trials with outcome o.
+  int count(Outcome o) const {
+    return static_cast<int>(std::count_if(trials.begin(), trials.end(),
+                                          [o](const TrialRecord& t) { return t.outcome == o; }));
+  }
+  /// Fraction of trials with outcome o (0 for no trials).
+  double rate(Outcome o) const {
+    return trials.empty() ? 0.0 : static_cast<double>(count(o)) / trials.size();
+  }
+  /// Wilson 95 % interval of the rate of outcome o.
+  Eigen::Vector2d ci95(Outcome o) const {
+    return wilson_interval(count(o), static_cast<int>(trials.size()));
+  }
+  /// Mean episode time [s].
+  double mean_episode_time() const {
+    double s = 0.0;
+    for (const auto& t : trials) s += t.duration;
+    return trials.empty() ? NAN : s / trials.size();
+  }
+  /// q-quantile of the solve times of all steps of all trials [s].
+  double solve_time_quantile(double q) const {
+    std::vector<double> all;
+    for (const auto& t : trials) all.insert(all.end(), t.solve_times.begin(), t.solve_times.end());
+    return quantile(all, q);
+  }
+  /// Total number of control steps.
+  long steps() const {
+    long s = 0;
+    for (const auto& t : trials) s += t.steps;
+    return s;
+  }
+  /// Total number of fallback steps.
+  long fallback_steps() const {
+    long s = 0;
+    for (const auto& t : trials) s += t.fallback_steps;
+    return s;
+  }
+};
+
+/// Runs `options.trials` episodes of scenario type Sc (settings `scenario`) with decisions from
+/// `decisions` and copies of `solver`, in parallel. Exceptions from a trial are rethrown.
+template <Scenario Sc, Solver S, DecisionSource D>
+Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, const D& decisions,
+                    const EvaluationOptions& options) {
+  using M = typename S::Model;
+  detail::require(options.trials >= 0, "trials", options.trials, "must be non-negative");
+  detail::require(options.threads >= 0, "threads", options.threads, "must be non-negative");
+  scenario.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  Evaluation ev;
+  ev.trials.resize(options.trials);
+  int threads =
+      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, std::max(1, options.trials));
+  std::atomic<int> next{0};
+  std::mutex mutex;
+  int finished = 0;
+  std::exception_ptr error;
+
+  auto worker = [&] {
+    S local = solver;
+    MpcController<S> controller(local);
+    for (int i = next++; i < options.trials; i = next++) {
+      try {
+        TrialRecord& rec = ev.trials[i];
+        rec.trial = i;
+        rec.seed = trial_seed(options.seed, i);
+        Sc sc(scenario, rec.seed);
+        const Pose start = sc.ego_start();
+        rec.z = decisions.decide(observe(sc, start));
+        const auto tracking = D::Layout::template tracking<M>(rec.z, local.problem().settings());
+        Episode<M> ep = run_episode(sc, controller, tracking, options.episode);
+        rec.outcome = ep.outcome;
+        rec.duration = ep.duration;
+        rec.steps = ep.steps;
+        rec.fallback_steps = ep.fallback_steps;
+        rec.collision_steps = ep.collision_steps;
+        rec.first_contact = ep.first_contact;
+        rec.first_contact_time = ep.first_contact_time;
+        rec.converged_steps =
+            static_cast<int>(std::count(ep.statuses.begin(), ep.statuses.end(), Status::converged));
+        rec.solve_times = std::move(ep.solve_times);
+      } catch (...) {
+        std::lock_guard lock(mutex);
+        if (!error) error = std::current_exception();
+        next = options.trials;  // stop handing out trials
+      }
+      if (options.progress) {
+        std::lock_guard lock(mutex);
+        options.progress(++finished, options.trials);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  ev.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return ev;
+}
+
+}  // namespace hlmpc
