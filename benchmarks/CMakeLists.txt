@@ -6,3 +6,6 @@ target_link_libraries(hlmpc-bench-mpc PRIVATE hlmpc::hlmpc benchmark::benchmark 
 if(HLMPC_HAVE_IPOPT)
   target_link_libraries(hlmpc-bench-mpc PRIVATE hlmpc_ipopt)
 endif()
+add_executable(hlmpc-bench-closed-loop closed_loop.bench.cpp)
+target_link_libraries(hlmpc-bench-closed-loop PRIVATE hlmpc::hlmpc benchmark::benchmark
+                                                      hlmpc_warnings)

@@ -1,0 +1,67 @@
+// Closed-loop throughput: one episode, and the 100-trial MPC-HE evaluation of the scenario issue
+// (curriculum 3) on 1 and 2 threads. Counters: episodes per second, steps per second.
+#include <benchmark/benchmark.h>
+
+#include "hlmpc/hlmpc.hpp"
+
+namespace {
+
+using Car = hlmpc::DynamicBicycle;
+
+template <class Sc>
+hlmpc::StructuredSolver<Car> solver_for(const typename Sc::Settings& s) {
+  return hlmpc::StructuredSolver<Car>(
+      hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(s)));
+}
+
+void episode(benchmark::State& state) {
+  const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
+  auto solver = solver_for<hlmpc::LaneChangeScenario>(settings);
+  hlmpc::MpcController<hlmpc::StructuredSolver<Car>> controller(solver);
+  long steps = 0;
+  std::uint64_t trial = 0;
+  for (auto _ : state) {
+    hlmpc::LaneChangeScenario sc(settings, hlmpc::trial_seed(1, trial++ % 100));
+    const auto z = hlmpc::HumanExpert{}.decide(hlmpc::observe(sc, sc.ego_start()));
+    const auto ep = hlmpc::run_episode(
+        sc, controller, hlmpc::AugmentedLayout::tracking<Car>(z, solver.problem().settings()));
+    steps += ep.steps;
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
+}
+
+template <class Sc>
+void evaluation(benchmark::State& state) {
+  const auto settings = Sc::Settings::curriculum(3);
+  const auto solver = solver_for<Sc>(settings);
+  hlmpc::EvaluationOptions o;
+  o.trials = 100;
+  o.seed = 1;
+  o.threads = static_cast<int>(state.range(0));
+  double success = 0;
+  long steps = 0;
+  for (auto _ : state) {
+    const auto ev = hlmpc::evaluate<Sc>(settings, solver, hlmpc::HumanExpert{}, o);
+    success = ev.rate(hlmpc::Outcome::success);
+    steps += ev.steps();
+  }
+  state.counters["success"] = success;
+  state.counters["steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
+}
+
+}  // namespace
+
+BENCHMARK(episode)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_TEMPLATE(evaluation, hlmpc::LaneChangeScenario)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(evaluation, hlmpc::ReferenceScenario)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+BENCHMARK_MAIN();
