@@ -19,3 +19,6 @@ target_link_libraries(hlmpc-eval PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json
 add_executable(hlmpc-episode episode.cpp)
 target_link_libraries(hlmpc-episode PRIVATE hlmpc::hlmpc CLI11::CLI11
                                             nlohmann_json::nlohmann_json hlmpc_warnings)
+add_executable(hlmpc-train train.cpp)
+target_link_libraries(hlmpc-train PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
+                                          hlmpc_warnings)

@@ -81,7 +81,6 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output directory (created)")->required();
   CLI11_PARSE(app, argc, argv);
   try {
-    require_decision_source(o);
     std::filesystem::create_directories(out);
     return with_scenario(o, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
@@ -91,13 +90,16 @@ int main(int argc, char** argv) {
       Solver solver(problem, ss);
       hlmpc::MpcController<Solver> controller(solver);
       Sc scenario(settings, hlmpc::trial_seed(seed, trial));
-      hlmpc::HumanExpert expert;
-      expert.state_weight = problem.settings().state_weight;
-      const Eigen::VectorXd z = expert.decide(hlmpc::observe(scenario, scenario.ego_start()));
-      const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+      Eigen::VectorXd z;
       hlmpc::EpisodeOptions eo;
       eo.record = true;
-      const hlmpc::Episode<Car> ep = hlmpc::run_episode(scenario, controller, tracking, eo);
+      const hlmpc::Episode<Car> ep =
+          with_decision_source(o, problem.settings(), [&](const auto& d) {
+            using Layout = typename std::decay_t<decltype(d)>::Layout;
+            z = d.decide(hlmpc::observe(scenario, scenario.ego_start()));
+            const auto tracking = Layout::template tracking<Car>(z, problem.settings());
+            return hlmpc::run_episode(scenario, controller, tracking, eo);
+          });
 
       const std::filesystem::path dir(out);
       const Tables t = tables(ep);

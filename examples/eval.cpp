@@ -104,7 +104,6 @@ int main(int argc, char** argv) {
   app.add_option("--csv", o.csv_dir, "write DIR/trials.csv (one row per trial)");
   CLI11_PARSE(app, argc, argv);
   try {
-    require_decision_source(o.common);
     if (!o.csv_dir.empty()) std::filesystem::create_directories(o.csv_dir);
     return with_scenario(o.common, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
@@ -118,9 +117,10 @@ int main(int argc, char** argv) {
       eo.threads = o.threads;
       ProgressLine progress("trials", "trials");
       eo.progress = [&](int done, int total) { progress.update(done, total); };
-      hlmpc::HumanExpert expert;
-      expert.state_weight = problem.settings().state_weight;
-      const hlmpc::Evaluation ev = hlmpc::evaluate<Sc>(settings, solver, expert, eo);
+      const hlmpc::Evaluation ev =
+          with_decision_source(o.common, problem.settings(), [&](const auto& decisions) {
+            return hlmpc::evaluate<Sc>(settings, solver, decisions, eo);
+          });
       print_table(o, ev);
       if (!o.json_path.empty()) {
         hlmpc::write_file_atomically(o.json_path, summary(o, ev).dump(2) + "\n");

@@ -6,11 +6,13 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "hlmpc/hlmpc.hpp"
+#include "hlmpc/io/policy_file.hpp"
 
 namespace programs {
 
@@ -69,17 +71,39 @@ inline void add_common_options(CLI::App& app, CommonOptions& o) {
       ->capture_default_str();
 }
 
-/// Throws std::invalid_argument for a learned method (until policies land with the learning
-/// issue): with no --policy, says that one is needed.
-inline void require_decision_source(const CommonOptions& o) {
-  if (o.method == Method::he) return;
+/// The decision layout a method's policy must have.
+inline hlmpc::LayoutKind layout_of(Method m) {
+  return m == Method::se3_crl ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
+}
+
+/// Returns f(decision_source) for the method's decision source: the human expert for mpc-he, else
+/// the policy of --policy (checked against the method's layout). Throws std::invalid_argument
+/// with a message when a learned method has no policy or the wrong one.
+template <class F>
+auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>& mpc, F&& f) {
   const std::string name = display_name(o.method);
-  if (o.policy.empty()) {
-    throw std::invalid_argument("--method " + name + " needs --policy FILE (a trained policy)");
+  if (o.method == Method::he) {
+    if (!o.policy.empty()) throw std::invalid_argument("--method mpc-he takes no --policy");
+    hlmpc::HumanExpert expert;
+    expert.state_weight = mpc.state_weight;
+    return f(expert);
   }
-  throw std::invalid_argument("--policy " + o.policy +
-                              ": policy files are not supported yet (they land with "
-                              "hlmpc-train, the learning issue); only mpc-he runs");
+  if (o.policy.empty()) {
+    throw std::invalid_argument("--method " + name +
+                                " needs --policy FILE (a policy trained by hlmpc-train)");
+  }
+  static std::optional<hlmpc::PolicyFile> file;  // outlives the decision source
+  file.emplace(hlmpc::load_policy(o.policy));
+  if (file->policy.layout() != layout_of(o.method)) {
+    throw std::invalid_argument("--policy " + o.policy + " has the " +
+                                std::string(hlmpc::to_string(file->policy.layout())) +
+                                " layout, but " + name + " needs " +
+                                std::string(hlmpc::to_string(layout_of(o.method))));
+  }
+  if (layout_of(o.method) == hlmpc::LayoutKind::se3) {
+    return f(hlmpc::PolicyDecision<hlmpc::Se3Layout>{&file->policy});
+  }
+  return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&file->policy});
 }
 
 /// Calls f(Sc{}) with the scenario type named by `name` ("paper" or "reference") — the tag

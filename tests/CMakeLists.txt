@@ -7,10 +7,13 @@ set(HLMPC_TEST_SOURCES
   solvers/solvers.test.cpp
   scenario/scenario.test.cpp
   closed_loop/closed_loop.test.cpp
+  learning/learning.test.cpp
 )
 
 add_executable(hlmpc_tests test_main.cpp ${HLMPC_TEST_SOURCES})
-target_link_libraries(hlmpc_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(hlmpc_tests PRIVATE hlmpc::hlmpc doctest::doctest nlohmann_json::nlohmann_json
+                                          hlmpc_warnings)
 target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 doctest_discover_tests(hlmpc_tests)
 

@@ -83,11 +83,12 @@ struct StepRecord {
 /// Result of one closed-loop episode.
 template <VehicleModel M>
 struct Episode {
-  Outcome outcome = Outcome::timeout;     ///< how it ended
-  double duration = 0.0;                  ///< episode time at the end [s]
-  int steps = 0;                          ///< control steps taken
-  int fallback_steps = 0;                 ///< steps whose input did not come from this solve
-  int collision_steps = 0;                ///< steps at whose end the ego touched something
+  Outcome outcome = Outcome::timeout;  ///< how it ended
+  bool merged = false;      ///< the merge condition held at the end (possibly after a contact)
+  double duration = 0.0;    ///< episode time at the end [s]
+  int steps = 0;            ///< control steps taken
+  int fallback_steps = 0;   ///< steps whose input did not come from this solve
+  int collision_steps = 0;  ///< steps at whose end the ego touched something
   double collision_speed_sq = 0.0;        ///< sum of v_x^2 over those steps (for R_LC) [m^2/s^2]
   Contact first_contact = Contact::none;  ///< the first thing touched
   double first_contact_time = NAN;        ///< when [s]
@@ -180,6 +181,7 @@ Episode<typename S::Model> run_episode(Sc& scenario, MpcController<S>& controlle
   }
   ep.duration = scenario.time();
   ep.final_state = in.x0;
+  ep.merged = merged;
   ep.outcome = contact_seen ? Outcome::collision : merged ? Outcome::success : Outcome::timeout;
   return ep;
 }

@@ -1,0 +1,267 @@
+// hlmpc-train: trains the high-level policy by finite-difference policy gradients through the
+// closed-loop MPC (Algorithm 1) over a curriculum: mpc-crl (C1 -> C2 -> C3), mpc-rl (C3 only),
+// mpc-se3-crl (the SE(3) layout through C1 -> C2 -> C3). Writes DIR/policy.json (final),
+// DIR/policy_<stage>.json at each stage's end, DIR/checkpoint.json (every --checkpoint-every
+// updates) and DIR/training.csv; --resume DIR continues a killed run from its checkpoint.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "hlmpc/io/atomic_file.hpp"
+#include "program_support.hpp"
+
+namespace {
+
+using namespace programs;
+namespace fs = std::filesystem;
+
+struct TrainOptions {
+  Method method = Method::crl;
+  std::string scenario = "paper";
+  std::uint64_t seed = 1;
+  std::string updates;
+  int threads = 0;
+  std::string resume;
+  std::string out;
+  int checkpoint_every = 10;
+  int max_iterations = 200;
+  bool central = false;
+  int scenarios_per_update = 1;
+};
+
+std::vector<int> parse_updates(const std::string& text, Method m) {
+  const std::size_t want = m == Method::rl ? 1 : 3;
+  std::vector<int> v;
+  if (text.empty()) {
+    v = m == Method::rl ? std::vector<int>{300} : std::vector<int>{100, 100, 100};
+  } else {
+    std::stringstream in(text);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      std::size_t used = 0;
+      int n = -1;
+      try {
+        n = std::stoi(item, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != item.size() || n < 0) {
+        throw std::invalid_argument("--updates " + text + ": \"" + item +
+                                    "\" is not a non-negative integer");
+      }
+      v.push_back(n);
+    }
+  }
+  if (v.size() != want) {
+    throw std::invalid_argument("--updates " + text + ": " + display_name(m) + " needs " +
+                                std::to_string(want) + " stage length(s)");
+  }
+  return v;
+}
+
+template <class Sc>
+hlmpc::Curriculum<Sc> curriculum_for(Method m, const std::vector<int>& updates) {
+  return m == Method::rl ? hlmpc::rl_curriculum<Sc>(updates[0])
+                         : hlmpc::crl_curriculum<Sc>(updates);
+}
+
+// The normalisation statistics of everything the policy will see: all stages' scenarios.
+template <class Sc>
+hlmpc::Normalisation normalisation_for(const hlmpc::Curriculum<Sc>& c) {
+  hlmpc::Normalisation total;
+  total.mean.setZero();
+  hlmpc::Observation second = hlmpc::Observation::Zero();
+  for (const auto& stage : c.stages) {
+    const auto n = hlmpc::Normalisation::of<Sc>(stage.scenario, 2000);
+    total.mean += n.mean / c.stages.size();
+    second += (n.scale.cwiseAbs2() + n.mean.cwiseAbs2()) / c.stages.size();
+  }
+  for (int i = 0; i < total.scale.size(); ++i) {
+    const double var = second(i) - total.mean(i) * total.mean(i);
+    total.scale(i) = var > 1e-9 ? std::sqrt(var) : 1.0;
+  }
+  return total;
+}
+
+nlohmann::json training_json(const TrainOptions& o, const std::vector<int>& updates,
+                             const std::vector<std::string>& names, long done) {
+  return {{"method", display_name(o.method)},
+          {"scenario", o.scenario},
+          {"seed", o.seed},
+          {"stage_names", names},
+          {"stage_updates", updates},
+          {"updates_done", done},
+          {"central_differences", o.central},
+          {"scenarios_per_update", o.scenarios_per_update},
+          {"max_iterations", o.max_iterations}};
+}
+
+std::string csv_header(int nz) {
+  std::string h =
+      "update,curriculum,reward,nominal_outcome,gradient_norm,learning_rate,wall_time_s,rollouts";
+  for (int i = 0; i < nz; ++i) h += ",z" + std::to_string(i);
+  return h + "\n";
+}
+
+// Rows of an earlier run's training.csv, the first `keep` of them.
+std::vector<std::string> read_rows(const fs::path& csv, long keep, double& wall) {
+  std::vector<std::string> rows;
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  while (static_cast<long>(rows.size()) < keep && std::getline(in, line))
+    rows.push_back(line + "\n");
+  wall = 0;
+  if (!rows.empty()) {
+    std::stringstream r(rows.back());
+    std::string cell;
+    for (int i = 0; i < 7 && std::getline(r, cell, ','); ++i) {
+      if (i == 6) wall = std::stod(cell);
+    }
+  }
+  return rows;
+}
+
+template <class Sc>
+int train(const TrainOptions& o, const typename Sc::Settings*) {
+  const std::vector<int> updates = parse_updates(o.updates, o.method);
+  const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o.method, updates);
+  curriculum.validate();
+  std::vector<std::string> names;
+  for (const auto& s : curriculum.stages) names.push_back(s.name);
+  const hlmpc::LayoutKind layout = layout_of(o.method);
+  const int nz = hlmpc::decision_size(layout);
+  const fs::path out(o.out);
+  fs::create_directories(out);
+
+  std::optional<hlmpc::PolicyFile> state;
+  long start = 0;
+  std::vector<std::string> rows;
+  double wall_offset = 0;
+  if (!o.resume.empty()) {
+    const fs::path dir(o.resume);
+    state.emplace(hlmpc::load_policy(dir / "checkpoint.json"));
+    const nlohmann::json expected = training_json(o, updates, names, 0);
+    for (const char* key : {"method", "scenario", "seed", "stage_updates", "central_differences",
+                            "scenarios_per_update", "max_iterations"}) {
+      if (state->training.value(key, nlohmann::json()) != expected[key]) {
+        throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
+                                    state->training.value(key, nlohmann::json()).dump() +
+                                    ", this run's is " + expected[key].dump());
+      }
+    }
+    start = state->training.at("updates_done").get<long>();
+    rows = read_rows(dir / "training.csv", start, wall_offset);
+    std::fprintf(stderr, "resuming %s at update %ld of %ld\n", o.resume.c_str(), start,
+                 curriculum.total_updates());
+  } else {
+    const auto norm = normalisation_for(curriculum);
+    auto policy = hlmpc::Policy::create(layout, norm, hlmpc::derive_seed(o.seed, 0x706f6c));
+    const auto np = policy.network().parameters().size();
+    state.emplace(hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), {}});
+  }
+
+  // Every stage shares one MPC: the scenarios' road bounds are the same across curricula.
+  const hlmpc::MpcProblem<Car> problem(
+      Car{}, hlmpc::mpc_settings_for<Sc, Car>(curriculum.stages.front().scenario));
+  hlmpc::StructuredSolverSettings ss;
+  ss.max_iterations = o.max_iterations;
+  hlmpc::TrainerOptions to;
+  to.seed = o.seed;
+  to.threads = o.threads;
+  to.central_differences = o.central;
+  to.scenarios_per_update = o.scenarios_per_update;
+  hlmpc::Trainer<Sc, Solver> trainer(Solver(problem, ss), to);
+
+  auto save = [&](long done) {
+    std::string csv = csv_header(nz);
+    for (const auto& r : rows) csv += r;
+    hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
+    state->training = training_json(o, updates, names, done);
+    hlmpc::save_policy(out / "checkpoint.json", *state);
+  };
+
+  const long total = curriculum.total_updates();
+  ProgressLine progress("update", "updates");
+  double smoothed = NAN;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long u = start; u < total; ++u) {
+    const int si = curriculum.stage_at(u);
+    const auto rec = trainer.update(state->policy, state->optimiser, curriculum.stages[si], u, si);
+    smoothed = std::isnan(smoothed) ? rec.reward : 0.8 * smoothed + 0.2 * rec.reward;
+    const double wall =
+        wall_offset + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::ostringstream row;
+    row << u << "," << names[si] << "," << cell(rec.reward) << "," << hlmpc::to_string(rec.outcome)
+        << "," << cell(rec.gradient_norm) << "," << cell(rec.learning_rate) << "," << cell(wall)
+        << "," << rec.rollouts;
+    for (int i = 0; i < rec.z.size(); ++i) row << "," << cell(rec.z(i));
+    rows.push_back(row.str() + "\n");
+    const long done = u + 1;
+    const bool stage_end = done == total || curriculum.stage_at(done) != si;
+    if (done % o.checkpoint_every == 0 || stage_end) save(done);
+    if (stage_end) {
+      hlmpc::save_policy(out / ("policy_" + names[si] + ".json"), *state);
+    }
+    progress.update(static_cast<int>(done), static_cast<int>(total));
+    if (!::isatty(2) && (done % 25 == 0 || done == total)) {
+      std::fprintf(stderr, "  %s, smoothed reward %.2f\n", names[si].c_str(), smoothed);
+    }
+  }
+  if (start >= total) save(total);
+  hlmpc::save_policy(out / "policy.json", *state);
+  std::printf("%s: %ld updates, final smoothed reward %.2f; wrote %s/policy.json\n",
+              display_name(o.method).c_str(), total, smoothed, o.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Train the high-level policy over a curriculum (finite-difference policy gradient)."};
+  TrainOptions o;
+  app.add_option_function<std::string>(
+         "--method", [&o](const std::string& name) { o.method = method_names().at(name); },
+         "mpc-crl, mpc-rl or mpc-se3-crl")
+      ->required()
+      ->check(CLI::IsMember({"mpc-crl", "mpc-rl", "mpc-se3-crl"}));
+  app.add_option("--seed", o.seed, "training seed")->capture_default_str();
+  app.add_option("--updates", o.updates,
+                 "updates per stage: a,b,c for mpc-crl and mpc-se3-crl (100,100,100), n for mpc-rl "
+                 "(300)");
+  app.add_option("--threads", o.threads, "rollout threads (0: one per hardware thread)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
+  app.add_option("--out", o.out, "output directory (default: the --resume directory)");
+  app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
+      ->check(CLI::IsMember({"paper", "reference"}))
+      ->capture_default_str();
+  app.add_option("--checkpoint-every", o.checkpoint_every, "updates between checkpoints")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_flag("--central", o.central, "central differences (27 rollouts per update)");
+  app.add_option("--scenarios-per-update", o.scenarios_per_update,
+                 "average the gradient over this many scenarios")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  if (o.out.empty()) o.out = o.resume;
+  if (o.out.empty()) {
+    std::cerr << "hlmpc-train: --out DIR is required (or --resume DIR)\n";
+    return 2;
+  }
+  try {
+    if (o.scenario == "reference") {
+      return train<hlmpc::ReferenceScenario>(o, nullptr);
+    }
+    return train<hlmpc::LaneChangeScenario>(o, nullptr);
+  } catch (const std::exception& e) {
+    std::cerr << "\nhlmpc-train: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,202 @@
+/// @file
+/// Episodic finite-difference policy-gradient training through the closed-loop MPC (Algorithm 1,
+/// Eq. 11-12): per update, a sampled scenario, the nominal rollout and one perturbed rollout per
+/// entry of z, all on the same scenario, in parallel threads.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "hlmpc/closed_loop/episode.hpp"
+#include "hlmpc/core/random.hpp"
+#include "hlmpc/learning/adam.hpp"
+#include "hlmpc/learning/curriculum.hpp"
+#include "hlmpc/learning/finite_difference.hpp"
+#include "hlmpc/learning/policy.hpp"
+
+namespace hlmpc {
+
+/// Options of the trainer; the defaults reproduce the paper.
+struct TrainerOptions {
+  std::uint64_t seed = 1;            ///< names every scenario and perturbation of the run
+  int threads = 0;                   ///< rollout threads; 0: one per hardware thread
+  bool central_differences = false;  ///< (R(z + e) - R(z - e)) / 2e instead of Eq. 12
+  int scenarios_per_update = 1;      ///< gradient averaged over this many scenarios
+  double perturbation_std = 1.0;     ///< eps_j ~ N(0, perturbation_std^2)
+  /// When the reward needs no episode (R_DV), still run the nominal rollout, for the log's
+  /// outcome (the perturbed ones are skipped: they cannot change the reward).
+  bool nominal_rollout_always = true;
+  EpisodeOptions episode;  ///< per-rollout options
+
+  /// Throws hlmpc::invalid_argument naming the first bad field.
+  void validate() const {
+    detail::require(threads >= 0, "threads", threads, "must be non-negative");
+    detail::require(scenarios_per_update >= 1, "scenarios_per_update", scenarios_per_update,
+                    "must be at least 1");
+    detail::require(std::isfinite(perturbation_std) && perturbation_std > 0, "perturbation_std",
+                    perturbation_std, "must be positive");
+  }
+};
+
+/// What one update did.
+struct UpdateRecord {
+  long update = 0;                     ///< 0-based index over the whole curriculum
+  int stage = 0;                       ///< curriculum stage index
+  double reward = 0;                   ///< nominal R(z) (mean over the update's scenarios)
+  Outcome outcome = Outcome::timeout;  ///< nominal outcome of the first scenario (if rolled out)
+  double gradient_norm = 0;            ///< |dR/dtheta| before clipping
+  double learning_rate = 0;            ///< the step's learning rate
+  int rollouts = 0;                    ///< closed-loop episodes run
+  Eigen::VectorXd z;                   ///< nominal decision of the first scenario
+};
+
+/// The trainer for scenario type Sc and solver S (one copy of the solver per thread).
+template <Scenario Sc, Solver S>
+class Trainer {
+ public:
+  using Model = typename S::Model;  ///< the vehicle model
+
+  /// A trainer whose rollouts use copies of `solver`.
+  Trainer(const S& solver, TrainerOptions options) : options_(options) {
+    options_.validate();
+    int t = options_.threads > 0 ? options_.threads
+                                 : static_cast<int>(std::thread::hardware_concurrency());
+    t = std::max(1, t);
+    for (int i = 0; i < t; ++i) workers_.push_back(std::make_unique<Worker>(solver));
+  }
+
+  /// The scenario seed of scenario k of update u.
+  std::uint64_t scenario_seed(long u, int k) const {
+    return derive_seed(derive_seed(options_.seed, static_cast<std::uint64_t>(u)), 2 * k);
+  }
+
+  /// One update of `policy` (and `optimiser`) on `stage`, as update number u of the run. The
+  /// result depends only on the seed, u, the stage and the policy, not on the thread count.
+  UpdateRecord update(Policy& policy, Adam& optimiser, const TrainingStage<Sc>& stage, long u,
+                      int stage_index = 0) {
+    UpdateRecord rec;
+    rec.update = u;
+    rec.stage = stage_index;
+    const int n = decision_size(policy.layout());
+    const int k_count = options_.scenarios_per_update;
+    struct Sample {
+      std::uint64_t seed;
+      Observation obs;
+      Mlp::Tape tape;
+      Eigen::VectorXd z, eps;
+      std::vector<Eigen::VectorXd> points;
+    };
+    std::vector<Sample> samples(k_count);
+    struct Task {
+      int sample;
+      int point;
+    };
+    std::vector<Task> tasks;
+    for (int k = 0; k < k_count; ++k) {
+      Sample& s = samples[k];
+      s.seed = scenario_seed(u, k);
+      const Sc sc(stage.scenario, s.seed);
+      s.obs = observe(sc, sc.ego_start());
+      s.z = policy.decide(s.obs, s.tape);
+      Random r(derive_seed(derive_seed(options_.seed, static_cast<std::uint64_t>(u)), 2 * k + 1));
+      s.eps = perturbation_sizes(n, r, options_.perturbation_std);
+      s.points = finite_difference_points(s.z, s.eps, options_.central_differences);
+      // Without an episode in the reward, perturbed rollouts cannot change it: run the nominal
+      // one only (for the log).
+      const int rollouts = stage.reward.needs_episode        ? static_cast<int>(s.points.size())
+                           : options_.nominal_rollout_always ? 1
+                                                             : 0;
+      for (int p = 0; p < rollouts; ++p) tasks.push_back({k, p});
+    }
+    std::vector<RewardContext::EpisodeSummary> summaries(tasks.size());
+    run_parallel(tasks.size(), [&](Worker& w, std::size_t i) {
+      const Sample& s = samples[tasks[i].sample];
+      summaries[i] = rollout(w, stage, s.seed, s.points[tasks[i].point], policy.layout());
+    });
+    rec.rollouts = static_cast<int>(tasks.size());
+
+    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(policy.network().parameters().size());
+    std::size_t task = 0;
+    double reward_sum = 0;
+    for (int k = 0; k < k_count; ++k) {
+      const Sample& s = samples[k];
+      std::vector<double> rewards;
+      for (std::size_t p = 0; p < s.points.size(); ++p) {
+        const bool have = task < tasks.size() && tasks[task].sample == k &&
+                          tasks[task].point == static_cast<int>(p);
+        const RewardContext::EpisodeSummary* ep = have ? &summaries[task] : nullptr;
+        if (have) ++task;
+        const Eigen::Vector2d bounds = lateral_bounds(stage);
+        const RewardContext ctx{s.points[p], policy.layout(), s.obs, bounds, ep};
+        rewards.push_back(stage.reward.evaluate(ctx));
+        if (p == 0 && k == 0 && ep != nullptr) rec.outcome = ep->outcome;
+      }
+      reward_sum += rewards[0];
+      const Eigen::VectorXd g =
+          finite_difference_gradient(s.eps, rewards, options_.central_differences);
+      gradient += policy.gradient(s.tape, g) / k_count;
+    }
+    rec.reward = reward_sum / k_count;
+    rec.z = samples[0].z;
+    rec.learning_rate = optimiser.learning_rate();
+    rec.gradient_norm = optimiser.ascend(policy.network().parameters(), gradient);
+    return rec;
+  }
+
+ private:
+  struct Worker {
+    S solver;
+    MpcController<S> controller;
+    explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
+  };
+
+  Eigen::Vector2d lateral_bounds(const TrainingStage<Sc>& stage) const {
+    return Sc(stage.scenario, 0).lateral_bounds();
+  }
+
+  RewardContext::EpisodeSummary rollout(Worker& w, const TrainingStage<Sc>& stage,
+                                        std::uint64_t seed, const Eigen::VectorXd& z,
+                                        LayoutKind layout) {
+    Sc sc(stage.scenario, seed);
+    const auto& settings = w.solver.problem().settings();
+    const TrackingTerm<Model> tracking = layout == LayoutKind::augmented
+                                             ? AugmentedLayout::tracking<Model>(z, settings)
+                                             : Se3Layout::tracking<Model>(z, settings);
+    const Episode<Model> ep = run_episode(sc, w.controller, tracking, options_.episode);
+    return {ep.outcome, ep.merged, ep.collision_speed_sq, ep.duration};
+  }
+
+  template <class F>
+  void run_parallel(std::size_t count, F&& f) {
+    std::atomic<std::size_t> next{0};
+    std::exception_ptr error;
+    std::mutex mutex;
+    auto work = [&](Worker& w) {
+      for (std::size_t i = next++; i < count; i = next++) {
+        try {
+          f(w, i);
+        } catch (...) {
+          std::lock_guard lock(mutex);
+          if (!error) error = std::current_exception();
+          next = count;
+        }
+      }
+    };
+    const std::size_t used = std::min(workers_.size(), std::max<std::size_t>(count, 1));
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < used; ++t) pool.emplace_back(work, std::ref(*workers_[t]));
+    work(*workers_[0]);
+    for (auto& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
+  }
+
+  TrainerOptions options_;
+  std::vector<std::unique_ptr<Worker>> workers_;
+};
+
+}  // namespace hlmpc

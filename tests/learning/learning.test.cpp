@@ -1,0 +1,327 @@
+// The learning components: MLP gradients, Adam, the finite-difference estimator, the policy's
+// chain rule, curricula, policy files, and training determinism and progress.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hlmpc/hlmpc.hpp"
+#include "hlmpc/io/policy_file.hpp"
+
+namespace {
+
+using Car = hlmpc::DynamicBicycle;
+
+Eigen::VectorXd random_vector(Eigen::Index n, hlmpc::Random& r, double scale = 1.0) {
+  Eigen::VectorXd v(n);
+  for (Eigen::Index i = 0; i < n; ++i) v(i) = scale * r.normal();
+  return v;
+}
+
+hlmpc::Policy small_policy(hlmpc::LayoutKind layout, std::uint64_t seed) {
+  hlmpc::Normalisation n = hlmpc::Normalisation::of<hlmpc::LaneChangeScenario>(
+      hlmpc::LaneChangeSettings::curriculum(3), 200);
+  return hlmpc::Policy::create(layout, n, seed, {16, 16});
+}
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST_CASE("MLP: the vector-Jacobian product matches central differences") {
+  hlmpc::Mlp net({3, 5, 4, 6}, 0.01);
+  net.initialise(3);
+  hlmpc::Random r(5);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd x = random_vector(3, r, 2.0), dout = random_vector(6, r);
+    hlmpc::Mlp::Tape tape;
+    net.forward(x, tape);
+    const Eigen::VectorXd g = net.vjp(tape, dout);
+    Eigen::VectorXd fd(g.size());
+    for (Eigen::Index i = 0; i < g.size(); ++i) {
+      hlmpc::Mlp plus = net, minus = net;
+      plus.parameters()(i) += 1e-6;
+      minus.parameters()(i) -= 1e-6;
+      const Eigen::VectorXd diff = plus.forward(x) - minus.forward(x);
+      fd(i) = dout.dot(diff) / 2e-6;
+    }
+    CHECK((g - fd).cwiseAbs().maxCoeff() < 1e-6 * (1 + g.cwiseAbs().maxCoeff()));
+  }
+  CHECK(net.parameters().size() == 5 * 4 + 4 * 6 + 6 * 5);
+  CHECK(net.weight(1).rows() == 4);
+  CHECK(net.bias(2).size() == 6);
+  // The default architecture of spec §5.
+  const hlmpc::Mlp paper;
+  CHECK(paper.parameters().size() == 128 * 11 + 3 * 128 * 129 + 13 * 129);
+}
+
+TEST_CASE("MLP: seeded initialisation in PyTorch's bounds, and input checks") {
+  hlmpc::Mlp a({10, 128, 13}), b({10, 128, 13});
+  a.initialise(1);
+  b.initialise(1);
+  CHECK(a.parameters() == b.parameters());
+  CHECK(a.weight(0).cwiseAbs().maxCoeff() <= 1 / std::sqrt(10.0));
+  CHECK(a.weight(1).cwiseAbs().maxCoeff() <= 1 / std::sqrt(128.0));
+  b.initialise(2);
+  CHECK(a.parameters() != b.parameters());
+  CHECK_THROWS_AS(a.forward(Eigen::VectorXd::Zero(3)), hlmpc::invalid_argument);
+}
+
+TEST_CASE("Adam ascends a concave quadratic to its maximum") {
+  hlmpc::AdamSettings s;
+  s.learning_rate = 0.05;
+  s.decay = 1.0;
+  hlmpc::Adam adam(2, s);
+  Eigen::VectorXd x(2);
+  x << -2, 4;
+  const Eigen::Vector2d target(3, -1);
+  for (int k = 0; k < 2000; ++k) adam.ascend(x, -2 * (x - target));  // grad of -(x - t)^2
+  CHECK((x - target).norm() < 1e-2);
+  CHECK(adam.steps == 2000);
+}
+
+TEST_CASE("Adam: first step is the learning rate, decay every 32 updates, clipping at 10") {
+  hlmpc::Adam adam(3);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(3);
+  Eigen::VectorXd g(3);
+  g << 100, -0.001, 0;
+  const double norm = adam.ascend(x, g);
+  CHECK(norm == doctest::Approx(100.0));
+  CHECK(x(0) == doctest::Approx(3e-4));  // |m_hat / sqrt(v_hat)| = 1
+  CHECK(x(1) == doctest::Approx(-3e-4));
+  CHECK(x(2) == 0.0);
+  adam.steps = 31;
+  CHECK(adam.learning_rate() == doctest::Approx(3e-4));
+  adam.steps = 32;
+  CHECK(adam.learning_rate() == doctest::Approx(3e-4 * 0.96));
+  adam.steps = 64;
+  CHECK(adam.learning_rate() == doctest::Approx(3e-4 * 0.96 * 0.96));
+  Eigen::VectorXd bad = g;
+  bad(1) = NAN;
+  CHECK_THROWS_AS(adam.ascend(x, bad), hlmpc::invalid_argument);
+}
+
+TEST_CASE("the finite-difference estimator recovers a known gradient") {
+  hlmpc::Random r(9);
+  const Eigen::VectorXd a = random_vector(13, r), z = random_vector(13, r);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Random(13, 13);
+  b = (b + b.transpose()).eval();
+  const Eigen::VectorXd eps = hlmpc::perturbation_sizes(13, r);
+  auto linear = [&](const Eigen::VectorXd& v) { return a.dot(v); };
+  auto quadratic = [&](const Eigen::VectorXd& v) { return a.dot(v) + 0.5 * v.dot(b * v); };
+  for (bool central : {false, true}) {
+    CAPTURE(central);
+    const auto points = hlmpc::finite_difference_points(z, eps, central);
+    CHECK(points.size() == (central ? 27u : 14u));
+    std::vector<double> rl, rq;
+    for (const auto& p : points) {
+      rl.push_back(linear(p));
+      rq.push_back(quadratic(p));
+    }
+    CHECK((hlmpc::finite_difference_gradient(eps, rl, central) - a).norm() < 1e-9);
+    const Eigen::VectorXd exact = a + b * z;
+    const Eigen::VectorXd gq = hlmpc::finite_difference_gradient(eps, rq, central);
+    if (central) {
+      CHECK((gq - exact).norm() < 1e-9);  // exact for quadratics
+    } else {
+      // Forward differences are off by 0.5 * B_jj * eps_j.
+      const Eigen::VectorXd bias = 0.5 * b.diagonal().cwiseProduct(eps);
+      CHECK((gq - exact - bias).norm() < 1e-9);
+    }
+  }
+}
+
+TEST_CASE("policy gradient: the chain rule through the output map and the network") {
+  for (auto layout : {hlmpc::LayoutKind::augmented, hlmpc::LayoutKind::se3}) {
+    const hlmpc::Policy p = small_policy(layout, 4);
+    hlmpc::LaneChangeScenario sc(hlmpc::LaneChangeSettings::curriculum(3), 8);
+    const hlmpc::Observation o = hlmpc::observe(sc, sc.ego_start());
+    hlmpc::Random r(2);
+    const Eigen::VectorXd c = random_vector(hlmpc::decision_size(layout), r);
+    hlmpc::Mlp::Tape tape;
+    p.decide(o, tape);
+    const Eigen::VectorXd g = p.gradient(tape, c);  // d(c . z)/d theta
+    for (Eigen::Index i = 0; i < g.size(); i += 7) {
+      hlmpc::Policy plus = p, minus = p;
+      plus.network().parameters()(i) += 1e-6;
+      minus.network().parameters()(i) -= 1e-6;
+      const double fd = c.dot(plus.decide(o) - minus.decide(o)) / 2e-6;
+      CHECK(std::abs(g(i) - fd) < 1e-7 + 1e-5 * std::abs(fd));
+    }
+  }
+}
+
+TEST_CASE("rewards: R_DV terms and R_LC") {
+  hlmpc::Observation o = hlmpc::Observation::Zero();
+  o(4) = 50;  // chance p_x
+  Eigen::VectorXd z(13);
+  z << 53, 5, 2, 0, 0, 0, 1, -2, 1, 1, -0.5, 1, 16;
+  const hlmpc::RewardContext c{z, hlmpc::LayoutKind::augmented, o, {-4, 4}, nullptr};
+  // -1*3 - 2*1 - 1*16 - 5*1 - 5*(2 - pi/2) - (2 + 0.5)
+  const double expected = -3 - 2 - 16 - 5 - 5 * (2 - std::numbers::pi / 2) - 2.5;
+  CHECK(hlmpc::decision_reward(c) == doctest::Approx(expected));
+  const hlmpc::RewardContext::EpisodeSummary merged{hlmpc::Outcome::collision, true, 12.5, 6};
+  const hlmpc::RewardContext lc{z, hlmpc::LayoutKind::augmented, o, {-4, 4}, &merged};
+  CHECK(hlmpc::lane_change_reward(lc, 2.0) == doctest::Approx(100 - 25));
+  CHECK_THROWS_AS(hlmpc::lane_change_reward(c, 2.0), hlmpc::invalid_argument);
+  CHECK_FALSE(hlmpc::decision_vector_reward().needs_episode);
+  CHECK(hlmpc::lane_change_reward_with(1.0).needs_episode);
+}
+
+TEST_CASE("curricula: stages, switching, and the optimiser state carried across") {
+  using Sc = hlmpc::LaneChangeScenario;
+  const auto crl = hlmpc::crl_curriculum<Sc>({2, 1, 2});
+  CHECK(crl.total_updates() == 5);
+  CHECK(crl.stage_at(0) == 0);
+  CHECK(crl.stage_at(1) == 0);
+  CHECK(crl.stage_at(2) == 1);
+  CHECK(crl.stage_at(3) == 2);
+  CHECK_THROWS_AS(crl.stage_at(5), hlmpc::invalid_argument);
+  CHECK(crl.stages[1].scenario.flow_speed_mean == 2.0);
+  CHECK(hlmpc::rl_curriculum<Sc>().total_updates() == 300);
+
+  hlmpc::Policy policy = small_policy(hlmpc::LayoutKind::augmented, 1);
+  hlmpc::Adam adam(policy.network().parameters().size());
+  hlmpc::TrainerOptions to;
+  to.threads = 2;
+  hlmpc::Trainer<Sc, hlmpc::StructuredSolver<Car>> trainer(
+      hlmpc::StructuredSolver<Car>(
+          hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(crl.stages[0].scenario))),
+      to);
+  std::vector<int> stages, rollouts;
+  for (long u = 0; u < crl.total_updates(); ++u) {
+    const int s = crl.stage_at(u);
+    const auto rec = trainer.update(policy, adam, crl.stages[s], u, s);
+    stages.push_back(rec.stage);
+    rollouts.push_back(rec.rollouts);
+    CHECK(std::isfinite(rec.reward));
+    CHECK(rec.learning_rate == doctest::Approx(3e-4));
+  }
+  CHECK(stages == std::vector<int>{0, 0, 1, 2, 2});
+  CHECK(rollouts == std::vector<int>{1, 1, 14, 14, 14});  // R_DV needs only the nominal rollout
+  CHECK(adam.steps == 5);
+}
+
+TEST_CASE("policy files: round trip, and corrupted files rejected with a clear error") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "hlmpc_policy_test";
+  fs::create_directories(dir);
+  hlmpc::Policy p = small_policy(hlmpc::LayoutKind::se3, 7);
+  hlmpc::Adam adam(p.network().parameters().size());
+  adam.ascend(p.network().parameters(), Eigen::VectorXd::Ones(p.network().parameters().size()));
+  hlmpc::PolicyFile f{p, adam, {{"updates_done", 1}}};
+  hlmpc::save_policy(dir / "p.json", f);
+  const hlmpc::PolicyFile back = hlmpc::load_policy(dir / "p.json");
+  CHECK(hlmpc::policy_to_text(back) == read_text(dir / "p.json"));
+  CHECK(back.policy.layout() == hlmpc::LayoutKind::se3);
+  CHECK(back.policy.network().parameters() == p.network().parameters());
+  CHECK(back.optimiser.m == adam.m);
+  CHECK(back.optimiser.steps == 1);
+  hlmpc::LaneChangeScenario sc(hlmpc::LaneChangeSettings::curriculum(3), 1);
+  const auto o = hlmpc::observe(sc, sc.ego_start());
+  CHECK(back.policy.decide(o) == p.decide(o));
+
+  const std::string text = read_text(dir / "p.json");
+  auto rejects = [&](std::string bad, const char* what) {
+    CAPTURE(what);
+    CHECK_THROWS_WITH_AS(hlmpc::parse_policy(bad, "bad.json"), doctest::Contains(what),
+                         hlmpc::invalid_argument);
+  };
+  {  // a changed digit in the parameters
+    std::string bad = text;
+    const auto at = bad.find("\"parameters\":[") + 20;
+    bad[at] = bad[at] == '1' ? '2' : '1';
+    rejects(bad, "checksum");
+  }
+  rejects(text.substr(0, text.size() / 2), "JSON");
+  rejects("[]", "document");
+  rejects("{\"format\":\"other\"}", "format");
+  {  // consistent checksum but a wrong version / layout / size: rebuild the checksum
+    auto rebuild = [](nlohmann::json j) {
+      j.erase("checksum");
+      j["checksum"] = hlmpc::detail::fnv1a_hex(j.dump());
+      return j.dump();
+    };
+    nlohmann::json j = nlohmann::json::parse(text);
+    j["version"] = 2;
+    rejects(rebuild(j), "version");
+    j = nlohmann::json::parse(text);
+    j["layout"] = "polar";
+    rejects(rebuild(j), "layout");
+    j = nlohmann::json::parse(text);
+    j["parameters"].erase(0);
+    rejects(rebuild(j), "parameters");
+    j = nlohmann::json::parse(text);
+    j["normalisation"]["scale"][3] = 0.0;
+    rejects(rebuild(j), "normalisation.scale[3]");
+    j = nlohmann::json::parse(text);
+    j["optimiser"].erase("m");
+    rejects(rebuild(j), "optimiser.m");
+    j = nlohmann::json::parse(text);
+    j["architecture"]["sizes"][1] = -3;
+    rejects(rebuild(j), "architecture.sizes[1]");
+  }
+  CHECK_THROWS_AS(hlmpc::load_policy(dir / "missing.json"), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("training is deterministic: same seed, same policy bytes, with 1 and 2 threads") {
+  using Sc = hlmpc::LaneChangeScenario;
+  const auto crl = hlmpc::crl_curriculum<Sc>({1, 1, 0});
+  auto run = [&](int threads) {
+    hlmpc::Policy policy = small_policy(hlmpc::LayoutKind::augmented, 11);
+    hlmpc::Adam adam(policy.network().parameters().size());
+    hlmpc::TrainerOptions to;
+    to.threads = threads;
+    to.seed = 5;
+    hlmpc::Trainer<Sc, hlmpc::StructuredSolver<Car>> trainer(
+        hlmpc::StructuredSolver<Car>(hlmpc::MpcProblem<Car>(
+            Car{}, hlmpc::mpc_settings_for<Sc, Car>(crl.stages[0].scenario))),
+        to);
+    for (long u = 0; u < crl.total_updates(); ++u) {
+      trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u));
+    }
+    return hlmpc::policy_to_text({policy, adam, {}});
+  };
+  const std::string one = run(1), two = run(2);
+  CHECK(one == two);
+  CHECK(one != hlmpc::policy_to_text(
+                   {small_policy(hlmpc::LayoutKind::augmented, 11), hlmpc::Adam(0), {}}));
+}
+
+TEST_CASE("a short curriculum-1 run improves R_DV") {
+  using Sc = hlmpc::LaneChangeScenario;
+  const auto settings = hlmpc::LaneChangeSettings::curriculum(1);
+  hlmpc::Policy policy = small_policy(hlmpc::LayoutKind::augmented, 2);
+  hlmpc::AdamSettings as;
+  as.learning_rate = 3e-3;  // a small network learns faster with a larger step
+  hlmpc::Adam adam(policy.network().parameters().size(), as);
+  hlmpc::TrainerOptions to;
+  to.nominal_rollout_always = false;  // R_DV needs no rollout
+  hlmpc::Trainer<Sc, hlmpc::StructuredSolver<Car>> trainer(
+      hlmpc::StructuredSolver<Car>(
+          hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings))),
+      to);
+  const hlmpc::TrainingStage<Sc> stage{"C1", settings, hlmpc::decision_vector_reward(), 200};
+  auto mean_reward = [&] {
+    double sum = 0;
+    for (int i = 0; i < 100; ++i) {
+      Sc sc(settings, 100000 + i);
+      const auto o = hlmpc::observe(sc, sc.ego_start());
+      const Eigen::VectorXd z = policy.decide(o);
+      sum += hlmpc::decision_reward({z, policy.layout(), o, {-4, 4}, nullptr});
+    }
+    return sum / 100;
+  };
+  const double before = mean_reward();
+  for (long u = 0; u < 300; ++u) trainer.update(policy, adam, stage, u);
+  const double after = mean_reward();
+  MESSAGE("R_DV on 100 held-out scenarios: " << before << " -> " << after);
+  CHECK(after > before + 0.5 * std::abs(before));
+}
