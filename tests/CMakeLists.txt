@@ -7,6 +7,7 @@ set(HLMPC_TEST_SOURCES
   solvers/solvers.test.cpp
   scenario/scenario.test.cpp
   closed_loop/closed_loop.test.cpp
+  closed_loop/faults.test.cpp
   learning/learning.test.cpp
 )
 
