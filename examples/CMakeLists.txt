@@ -22,3 +22,6 @@ target_link_libraries(hlmpc-episode PRIVATE hlmpc::hlmpc CLI11::CLI11
 add_executable(hlmpc-train train.cpp)
 target_link_libraries(hlmpc-train PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
                                           hlmpc_warnings)
+add_executable(hlmpc-stress stress.cpp)
+target_link_libraries(hlmpc-stress PRIVATE hlmpc::hlmpc CLI11::CLI11
+                                           nlohmann_json::nlohmann_json hlmpc_warnings)

@@ -29,6 +29,8 @@ if(HLMPC_BUILD_EXAMPLES)
   add_test(NAME solve_json_bad_value_message COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_instance.json)
   set_tests_properties(solve_json_bad_value_message PROPERTIES PASS_REGULAR_EXPRESSION "instance 1: z\\[11\\] = \"x\"")
 
+  add_test(NAME stress_short COMMAND hlmpc-stress --instances 200 --episodes 6 --threads 2)
+  set_tests_properties(stress_short PROPERTIES PASS_REGULAR_EXPRESSION "\"step_violations\": 0")
   add_test(NAME eval_short COMMAND hlmpc-eval --method mpc-he --trials 4 --threads 2 --seed 3
                                    --json ${CMAKE_CURRENT_BINARY_DIR}/eval_short.json)
   set_tests_properties(eval_short PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE +4 ")

@@ -1,0 +1,198 @@
+// hlmpc-stress: seeded random MPC instances, extreme but valid ones included, solved cold; and
+// closed-loop episodes with random decision vectors. Checks that nothing crashes or throws, that
+// every result carries a status, that usable results are finite, and that every applied input
+// is finite and within the bounds. Prints the counts (and writes them with --json); exit 1 if a
+// check failed.
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <thread>
+
+#include "hlmpc/io/atomic_file.hpp"
+#include "program_support.hpp"
+
+namespace {
+
+using namespace programs;
+
+// An instance of the lane-change family, stretched to extremes in a quarter of the draws each:
+// v_x near 0, large headings, off-road starts, extreme and negative z entries, t_tra far outside
+// the horizon.
+hlmpc::MpcInstance<Car> random_instance(hlmpc::Random& r, const hlmpc::MpcSettings<Car>& s) {
+  hlmpc::MpcInstance<Car> in;
+  auto extreme = [&] { return r.uniform() < 0.25; };
+  const double vx = extreme() ? r.uniform(0.0, 0.3) : r.uniform(0.0, 15.0);
+  const double heading = extreme() ? r.uniform(-std::numbers::pi, std::numbers::pi)
+                                   : r.normal(0.0, 0.1);
+  const double py = extreme() ? r.uniform(-10.0, 10.0) : r.uniform(-3.0, 3.0);
+  in.x0 << r.normal(30, 10), py, heading, vx, r.normal(0, extreme() ? 3.0 : 0.2),
+      r.normal(0, extreme() ? 1.0 : 0.05);
+  in.u_prev << r.uniform(s.input_lower(0), s.input_upper(0)),
+      r.uniform(s.input_lower(1), s.input_upper(1));
+  in.t = extreme() ? r.uniform(0, 100) : r.uniform(0, 15);
+  in.x_goal << r.normal(60, 20), 2.5, 0, r.uniform(0, 8), 0, 0;
+  Eigen::VectorXd z(13);
+  const double w = extreme() ? 1000.0 : 5.0;
+  z << in.x_goal(0) + r.normal(0, extreme() ? 500.0 : 10.0), r.normal(0, extreme() ? 50.0 : 2.0),
+      r.normal(0, extreme() ? 5.0 : 0.3), r.normal(5, extreme() ? 50.0 : 3.0), r.normal(0, 1),
+      r.normal(0, 1), r.uniform(-w, w), r.uniform(-w, w), r.uniform(-w, w), r.uniform(-w, w),
+      r.uniform(-w, w), r.uniform(-w, w),
+      extreme() ? r.uniform(-100, 200) : r.uniform(0, 6);
+  in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, s);
+  return in;
+}
+
+struct Counts {
+  std::map<std::string, long> status;
+  long violations = 0;  // a check failed
+  std::vector<std::string> examples;
+  std::mutex mutex;
+  void add(const std::string& key) {
+    std::lock_guard lock(mutex);
+    ++status[key];
+  }
+  void violation(const std::string& what) {
+    std::lock_guard lock(mutex);
+    ++violations;
+    if (examples.size() < 10) examples.push_back(what);
+  }
+};
+
+template <class F>
+void parallel(int n, int threads, F&& f) {
+  std::atomic<int> next{0};
+  std::vector<std::thread> pool;
+  auto work = [&] {
+    for (int i = next++; i < n; i = next++) f(i);
+  };
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Stress the MPC and the closed loop with random, extreme but valid inputs."};
+  int instances = 10000, episodes = 1000, threads = 0, max_iterations = 200;
+  std::uint64_t seed = 1;
+  std::string json_path;
+  app.add_option("--instances", instances, "random MPC instances")->check(CLI::Range(0, 100000000));
+  app.add_option("--episodes", episodes, "closed-loop episodes with random z")
+      ->check(CLI::Range(0, 10000000));
+  app.add_option("--seed", seed, "seed")->capture_default_str();
+  app.add_option("--threads", threads, "threads (0: one per hardware thread)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--max-iterations", max_iterations, "MPC iteration cap")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--json", json_path, "write the counts as JSON");
+  CLI11_PARSE(app, argc, argv);
+  if (threads == 0) threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  try {
+    const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
+    const hlmpc::MpcProblem<Car> problem(
+        Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(settings));
+    hlmpc::StructuredSolverSettings ss;
+    ss.max_iterations = max_iterations;
+    const Solver prototype(problem, ss);
+    const auto& ms = problem.settings();
+
+    Counts solves;
+    ProgressLine p1("instances", "instances");
+    std::atomic<int> done{0};
+    std::mutex progress_mutex;
+    parallel(instances, threads, [&](int i) {
+      thread_local std::unique_ptr<Solver> solver;
+      if (!solver) solver = std::make_unique<Solver>(prototype);
+      hlmpc::Random r(hlmpc::derive_seed(seed, static_cast<std::uint64_t>(i)));
+      const auto in = random_instance(r, ms);
+      try {
+        const auto& res = solver->solve(in);
+        solves.add(std::string(hlmpc::to_string(res.status)));
+        if (res.status != hlmpc::Status::failed &&
+            (!res.usable() || !res.x.allFinite() || !std::isfinite(res.kkt_residual))) {
+          solves.violation("instance " + std::to_string(i) + ": " +
+                           std::string(hlmpc::to_string(res.status)) + " but not finite");
+        }
+        if (res.status == hlmpc::Status::failed && res.message.empty()) {
+          solves.violation("instance " + std::to_string(i) + ": failed without a message");
+        }
+      } catch (const std::exception& e) {
+        solves.add("exception");
+        solves.violation("instance " + std::to_string(i) + " threw: " + e.what());
+      }
+      std::lock_guard lock(progress_mutex);
+      p1.update(++done, instances);
+    });
+
+    Counts steps;
+    long applied = 0;
+    std::map<std::string, long> outcomes;
+    std::mutex outcome_mutex;
+    ProgressLine p2("episodes", "episodes");
+    done = 0;
+    parallel(episodes, threads, [&](int i) {
+      thread_local std::unique_ptr<Solver> solver;
+      thread_local std::unique_ptr<hlmpc::MpcController<Solver>> controller;
+      if (!solver) {
+        solver = std::make_unique<Solver>(prototype);
+        controller = std::make_unique<hlmpc::MpcController<Solver>>(*solver);
+      }
+      hlmpc::Random r(hlmpc::derive_seed(seed ^ 0xe915ull, static_cast<std::uint64_t>(i)));
+      hlmpc::LaneChangeScenario sc(settings, hlmpc::derive_seed(seed, 1000000u + i));
+      const auto o = hlmpc::observe(sc, sc.ego_start());
+      Eigen::VectorXd z(13);
+      z << o(4) + r.normal(0, 30), r.normal(0, 5), r.normal(0, 1), r.normal(5, 10),
+          r.normal(0, 2), r.normal(0, 1), r.uniform(-50, 500), r.uniform(-50, 500),
+          r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-50, 500),
+          r.uniform(-20, 40);
+      hlmpc::EpisodeOptions eo;
+      eo.record = true;
+      try {
+        const auto ep = hlmpc::run_episode(
+            sc, *controller, hlmpc::AugmentedLayout::tracking<Car>(z, ms), eo);
+        for (const auto& rec : ep.log) {
+          steps.add(std::string(hlmpc::to_string(rec.control.status)) + "/" +
+                    std::string(hlmpc::to_string(rec.control.source)));
+          const auto& u = rec.control.u;
+          if (!u.allFinite() || (u.array() < ms.input_lower.array()).any() ||
+              (u.array() > ms.input_upper.array()).any()) {
+            steps.violation("episode " + std::to_string(i) + ": input out of bounds or not finite");
+          }
+        }
+        std::lock_guard lock(outcome_mutex);
+        applied += static_cast<long>(ep.log.size());
+        ++outcomes[std::string(hlmpc::to_string(ep.outcome))];
+      } catch (const std::exception& e) {
+        steps.violation("episode " + std::to_string(i) + " threw: " + e.what());
+      }
+      std::lock_guard lock(progress_mutex);
+      p2.update(++done, episodes);
+    });
+
+    nlohmann::json j;
+    j["seed"] = seed;
+    j["max_iterations"] = max_iterations;
+    j["instances"] = instances;
+    j["instance_status"] = solves.status;
+    j["instance_violations"] = solves.violations;
+    j["episodes"] = episodes;
+    j["episode_outcomes"] = outcomes;
+    j["steps"] = applied;
+    j["step_status_source"] = steps.status;
+    j["step_violations"] = steps.violations;
+    std::vector<std::string> examples = solves.examples;
+    examples.insert(examples.end(), steps.examples.begin(), steps.examples.end());
+    j["violation_examples"] = examples;
+    std::cout << j.dump(2) << "\n";
+    if (!json_path.empty()) hlmpc::write_file_atomically(json_path, j.dump(2) + "\n");
+    return solves.violations + steps.violations == 0 ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::cerr << "hlmpc-stress: " << e.what() << "\n";
+    return 2;
+  }
+}
