@@ -6,6 +6,7 @@ packages=(
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev
   doctest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
   coinor-libipopt-dev doxygen python3 python3-matplotlib
+  clang libclang-rt-14-dev
 )
 missing=()
 for p in "${packages[@]}"; do

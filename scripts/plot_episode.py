@@ -88,9 +88,9 @@ def key_frames(directory, steps, plan, traffic, scene, times):
         ax.set_aspect("equal")
         ax.set_title(f"t = {num(now, 't'):.1f} s", fontsize=9, loc="left")
         ax.set_ylabel("y [m]")
-        fig.colorbar(sc_exec, ax=ax, pad=0.01, fraction=0.03, label="executed v_x")
-        if sc_plan is not None:
-            fig.colorbar(sc_plan, ax=ax, pad=0.01, fraction=0.03, label="planned v_x")
+        # Both scatters share one speed scale: one colour bar, the two colour maps named in it.
+        fig.colorbar(sc_plan if sc_plan is not None else sc_exec, ax=ax, pad=0.01, fraction=0.03,
+                     label="v_x [m/s]\nred: planned\nblue: executed")
     axes[-1, 0].set_xlabel("x [m]")
     fig.suptitle(f"{scene['method']}, {scene['scenario']} scenario, curriculum "
                  f"{scene['curriculum']}, trial {scene['trial']} (seed {scene['seed']}): "

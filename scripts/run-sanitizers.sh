@@ -9,9 +9,9 @@ jobs=${HLMPC_JOBS:-$(nproc)}
 if [[ $what == asan || $what == all ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs"
-  # The allocation-counting test replaces operator new, which ASan also intercepts: excluded.
+  # (The allocation-counting test, which replaces operator new, is not built here.)
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs" -E '^allocation: '
+    ctest --test-dir build-asan --output-on-failure -j "$jobs"
 fi
 if [[ $what == tsan || $what == all ]]; then
   cmake --preset tsan > /dev/null

@@ -101,8 +101,11 @@ if(HLMPC_HAVE_IPOPT AND HLMPC_BUILD_EXAMPLES)
   set_tests_properties(solve_json_ipopt PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
 endif()
 
-# Counts heap allocations with a replaced operator new, so it is a program of its own.
-add_executable(hlmpc_allocation_tests test_main.cpp solvers/no_allocation.test.cpp)
-target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
-target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-doctest_discover_tests(hlmpc_allocation_tests TEST_PREFIX "allocation: ")
+# Counts heap allocations with a replaced operator new, so it is a program of its own. Not in
+# sanitizer builds: the sanitizers replace operator new themselves.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  add_executable(hlmpc_allocation_tests test_main.cpp solvers/no_allocation.test.cpp)
+  target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
+  target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  doctest_discover_tests(hlmpc_allocation_tests TEST_PREFIX "allocation: ")
+endif()
