@@ -26,8 +26,8 @@ hlmpc::MpcInstance<Car> random_instance(hlmpc::Random& r, const hlmpc::MpcSettin
   hlmpc::MpcInstance<Car> in;
   auto extreme = [&] { return r.uniform() < 0.25; };
   const double vx = extreme() ? r.uniform(0.0, 0.3) : r.uniform(0.0, 15.0);
-  const double heading = extreme() ? r.uniform(-std::numbers::pi, std::numbers::pi)
-                                   : r.normal(0.0, 0.1);
+  const double heading =
+      extreme() ? r.uniform(-std::numbers::pi, std::numbers::pi) : r.normal(0.0, 0.1);
   const double py = extreme() ? r.uniform(-10.0, 10.0) : r.uniform(-3.0, 3.0);
   in.x0 << r.normal(30, 10), py, heading, vx, r.normal(0, extreme() ? 3.0 : 0.2),
       r.normal(0, extreme() ? 1.0 : 0.05);
@@ -40,8 +40,7 @@ hlmpc::MpcInstance<Car> random_instance(hlmpc::Random& r, const hlmpc::MpcSettin
   z << in.x_goal(0) + r.normal(0, extreme() ? 500.0 : 10.0), r.normal(0, extreme() ? 50.0 : 2.0),
       r.normal(0, extreme() ? 5.0 : 0.3), r.normal(5, extreme() ? 50.0 : 3.0), r.normal(0, 1),
       r.normal(0, 1), r.uniform(-w, w), r.uniform(-w, w), r.uniform(-w, w), r.uniform(-w, w),
-      r.uniform(-w, w), r.uniform(-w, w),
-      extreme() ? r.uniform(-100, 200) : r.uniform(0, 6);
+      r.uniform(-w, w), r.uniform(-w, w), extreme() ? r.uniform(-100, 200) : r.uniform(0, 6);
   in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, s);
   return in;
 }
@@ -146,15 +145,14 @@ int main(int argc, char** argv) {
       hlmpc::LaneChangeScenario sc(settings, hlmpc::derive_seed(seed, 1000000u + i));
       const auto o = hlmpc::observe(sc, sc.ego_start());
       Eigen::VectorXd z(13);
-      z << o(4) + r.normal(0, 30), r.normal(0, 5), r.normal(0, 1), r.normal(5, 10),
-          r.normal(0, 2), r.normal(0, 1), r.uniform(-50, 500), r.uniform(-50, 500),
-          r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-50, 500),
-          r.uniform(-20, 40);
+      z << o(4) + r.normal(0, 30), r.normal(0, 5), r.normal(0, 1), r.normal(5, 10), r.normal(0, 2),
+          r.normal(0, 1), r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-50, 500),
+          r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-50, 500), r.uniform(-20, 40);
       hlmpc::EpisodeOptions eo;
       eo.record = true;
       try {
-        const auto ep = hlmpc::run_episode(
-            sc, *controller, hlmpc::AugmentedLayout::tracking<Car>(z, ms), eo);
+        const auto ep =
+            hlmpc::run_episode(sc, *controller, hlmpc::AugmentedLayout::tracking<Car>(z, ms), eo);
         for (const auto& rec : ep.log) {
           steps.add(std::string(hlmpc::to_string(rec.control.status)) + "/" +
                     std::string(hlmpc::to_string(rec.control.source)));

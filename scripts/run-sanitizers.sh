@@ -1,22 +1,43 @@
 #!/usr/bin/env bash
-# Builds and runs the whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer, and
-# the parallel evaluation and training tests under ThreadSanitizer.
-# Usage: scripts/run-sanitizers.sh [asan|tsan|all]   (default all)
+# Sanitizer runs (presets in CMakePresets.json):
+#   asan       the unit-test suite (hlmpc_tests) under AddressSanitizer + UndefinedBehaviorSanitizer
+#   asan-full  the whole CTest suite (programs included) under ASan + UBSan (slow to build)
+#   tsan       the parallel evaluation and training tests under ThreadSanitizer
+#   all        asan and tsan
+#   ci         what CI runs within its time budget: asan without its five slowest cases (solver
+#              stress, SLSQP cold start, and the three threaded tests, which tsan covers), and
+#              tsan on the two determinism tests
+# Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what=${1:-all}
 jobs=${HLMPC_JOBS:-$(nproc)}
-if [[ $what == asan || $what == all ]]; then
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
+export TSAN_OPTIONS=halt_on_error=1
+slow='SLSQP from a cold start*,stress: extreme*,evaluation: same seed*,curricula*,training is deterministic*'
+if [[ $what == asan || $what == all || $what == ci ]]; then
+  cmake --preset asan > /dev/null
+  cmake --build build-asan -j "$jobs" --target hlmpc_tests
+  if [[ $what == ci ]]; then
+    build-asan/bin/hlmpc_tests -tce="$slow"
+  else
+    build-asan/bin/hlmpc_tests
+  fi
+fi
+if [[ $what == asan-full ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs"
   # (The allocation-counting test, which replaces operator new, is not built here.)
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  ctest --test-dir build-asan --output-on-failure -j "$jobs"
 fi
-if [[ $what == tsan || $what == all ]]; then
+if [[ $what == tsan || $what == all || $what == ci ]]; then
   cmake --preset tsan > /dev/null
-  cmake --build build-tsan -j "$jobs" --target hlmpc_tests
-  TSAN_OPTIONS=halt_on_error=1 build-tsan/bin/hlmpc_tests \
-    -tc='evaluation: same seed*,training is deterministic*,curricula*'
+  cmake --build build-tsan -j "$jobs" --target hlmpc_parallel_tests
+  if [[ $what == ci ]]; then
+    build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*'
+  else
+    build-tsan/bin/hlmpc_parallel_tests \
+      -tc='evaluation: same seed*,training is deterministic*,curricula*'
+  fi
 fi
-echo "sanitizers: ok"
+echo "sanitizers ($what): ok"

@@ -101,6 +101,15 @@ if(HLMPC_HAVE_IPOPT AND HLMPC_BUILD_EXAMPLES)
   set_tests_properties(solve_json_ipopt PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
 endif()
 
+# The tests that run threads, as a small program of their own for ThreadSanitizer builds.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
+  add_executable(hlmpc_parallel_tests test_main.cpp closed_loop/closed_loop.test.cpp
+                                      learning/learning.test.cpp)
+  target_link_libraries(hlmpc_parallel_tests PRIVATE hlmpc::hlmpc doctest::doctest
+                                                     nlohmann_json::nlohmann_json hlmpc_warnings)
+  target_include_directories(hlmpc_parallel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
 # Counts heap allocations with a replaced operator new, so it is a program of its own. Not in
 # sanitizer builds: the sanitizers replace operator new themselves.
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
