@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
-#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -92,18 +91,16 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
     throw std::invalid_argument("--method " + name +
                                 " needs --policy FILE (a policy trained by hlmpc-train)");
   }
-  static std::optional<hlmpc::PolicyFile> file;  // outlives the decision source
-  file.emplace(hlmpc::load_policy(o.policy));
-  if (file->policy.layout() != layout_of(o.method)) {
-    throw std::invalid_argument("--policy " + o.policy + " has the " +
-                                std::string(hlmpc::to_string(file->policy.layout())) +
-                                " layout, but " + name + " needs " +
-                                std::string(hlmpc::to_string(layout_of(o.method))));
+  const hlmpc::PolicyFile file = hlmpc::load_policy(o.policy);
+  if (file.policy.layout() != layout_of(o.method)) {
+    throw std::invalid_argument(
+        "--policy " + o.policy + " has the " + std::string(hlmpc::to_string(file.policy.layout())) +
+        " layout, but " + name + " needs " + std::string(hlmpc::to_string(layout_of(o.method))));
   }
   if (layout_of(o.method) == hlmpc::LayoutKind::se3) {
-    return f(hlmpc::PolicyDecision<hlmpc::Se3Layout>{&file->policy});
+    return f(hlmpc::PolicyDecision<hlmpc::Se3Layout>{&file.policy});
   }
-  return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&file->policy});
+  return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&file.policy});
 }
 
 /// Calls f(Sc{}) with the scenario type named by `name` ("paper" or "reference") — the tag

@@ -8,10 +8,12 @@
 #include <atomic>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <numbers>
 #include <thread>
 
+#include "hlmpc/core/parallel.hpp"
 #include "hlmpc/io/atomic_file.hpp"
 #include "program_support.hpp"
 
@@ -61,18 +63,6 @@ struct Counts {
   }
 };
 
-template <class F>
-void parallel(int n, int threads, F&& f) {
-  std::atomic<int> next{0};
-  std::vector<std::thread> pool;
-  auto work = [&] {
-    for (int i = next++; i < n; i = next++) f(i);
-  };
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -104,7 +94,7 @@ int main(int argc, char** argv) {
     ProgressLine p1("instances", "instances");
     std::atomic<int> done{0};
     std::mutex progress_mutex;
-    parallel(instances, threads, [&](int i) {
+    hlmpc::parallel_for(instances, threads, [&](int, std::size_t i) {
       thread_local std::unique_ptr<Solver> solver;
       if (!solver) solver = std::make_unique<Solver>(prototype);
       hlmpc::Random r(hlmpc::derive_seed(seed, static_cast<std::uint64_t>(i)));
@@ -134,7 +124,7 @@ int main(int argc, char** argv) {
     std::mutex outcome_mutex;
     ProgressLine p2("episodes", "episodes");
     done = 0;
-    parallel(episodes, threads, [&](int i) {
+    hlmpc::parallel_for(episodes, threads, [&](int, std::size_t i) {
       thread_local std::unique_ptr<Solver> solver;
       thread_local std::unique_ptr<hlmpc::MpcController<Solver>> controller;
       if (!solver) {

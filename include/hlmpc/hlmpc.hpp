@@ -10,6 +10,7 @@
 #include "hlmpc/core/concepts.hpp"
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/core/numerical_diff.hpp"
+#include "hlmpc/core/parallel.hpp"
 #include "hlmpc/core/random.hpp"
 #include "hlmpc/core/status.hpp"
 #include "hlmpc/core/types.hpp"

@@ -4,18 +4,17 @@
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <exception>
 #include <functional>
+#include <memory>
 #include <mutex>
-#include <thread>
 #include <vector>
 
 #include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/closed_loop/statistics.hpp"
+#include "hlmpc/core/parallel.hpp"
 #include "hlmpc/core/random.hpp"
 
 namespace hlmpc {
@@ -108,53 +107,41 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
   const auto t0 = std::chrono::steady_clock::now();
   Evaluation ev;
   ev.trials.resize(options.trials);
-  int threads =
-      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::clamp(threads, 1, std::max(1, options.trials));
-  std::atomic<int> next{0};
-  std::mutex mutex;
-  int finished = 0;
-  std::exception_ptr error;
-
-  auto worker = [&] {
-    S local = solver;
-    MpcController<S> controller(local);
-    for (int i = next++; i < options.trials; i = next++) {
-      try {
-        TrialRecord& rec = ev.trials[i];
-        rec.trial = i;
-        rec.seed = trial_seed(options.seed, i);
-        Sc sc(scenario, rec.seed);
-        const Pose start = sc.ego_start();
-        rec.z = decisions.decide(observe(sc, start));
-        const auto tracking = D::Layout::template tracking<M>(rec.z, local.problem().settings());
-        Episode<M> ep = run_episode(sc, controller, tracking, options.episode);
-        rec.outcome = ep.outcome;
-        rec.duration = ep.duration;
-        rec.steps = ep.steps;
-        rec.fallback_steps = ep.fallback_steps;
-        rec.collision_steps = ep.collision_steps;
-        rec.first_contact = ep.first_contact;
-        rec.first_contact_time = ep.first_contact_time;
-        rec.converged_steps =
-            static_cast<int>(std::count(ep.statuses.begin(), ep.statuses.end(), Status::converged));
-        rec.solve_times = std::move(ep.solve_times);
-      } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!error) error = std::current_exception();
-        next = options.trials;  // stop handing out trials
-      }
-      if (options.progress) {
-        std::lock_guard lock(mutex);
-        options.progress(++finished, options.trials);
-      }
-    }
+  const int threads = worker_count(options.threads, static_cast<std::size_t>(options.trials));
+  struct Worker {
+    S solver;
+    MpcController<S> controller;
+    explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  std::vector<std::unique_ptr<Worker>> workers;
+  for (int t = 0; t < threads; ++t) workers.push_back(std::make_unique<Worker>(solver));
+  std::mutex progress_mutex;
+  int finished = 0;
+  parallel_for(ev.trials.size(), threads, [&](int w, std::size_t i) {
+    Worker& worker = *workers[w];
+    TrialRecord& rec = ev.trials[i];
+    rec.trial = static_cast<int>(i);
+    rec.seed = trial_seed(options.seed, rec.trial);
+    Sc sc(scenario, rec.seed);
+    rec.z = decisions.decide(observe(sc, sc.ego_start()));
+    const auto tracking =
+        D::Layout::template tracking<M>(rec.z, worker.solver.problem().settings());
+    Episode<M> ep = run_episode(sc, worker.controller, tracking, options.episode);
+    rec.outcome = ep.outcome;
+    rec.duration = ep.duration;
+    rec.steps = ep.steps;
+    rec.fallback_steps = ep.fallback_steps;
+    rec.collision_steps = ep.collision_steps;
+    rec.first_contact = ep.first_contact;
+    rec.first_contact_time = ep.first_contact_time;
+    rec.converged_steps =
+        static_cast<int>(std::count(ep.statuses.begin(), ep.statuses.end(), Status::converged));
+    rec.solve_times = std::move(ep.solve_times);
+    if (options.progress) {
+      std::lock_guard lock(progress_mutex);
+      options.progress(++finished, options.trials);
+    }
+  });
   ev.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return ev;
 }

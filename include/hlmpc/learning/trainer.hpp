@@ -4,15 +4,12 @@
 /// entry of z, all on the same scenario, in parallel threads.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
-#include <exception>
 #include <memory>
-#include <mutex>
-#include <thread>
 #include <vector>
 
 #include "hlmpc/closed_loop/episode.hpp"
+#include "hlmpc/core/parallel.hpp"
 #include "hlmpc/core/random.hpp"
 #include "hlmpc/learning/adam.hpp"
 #include "hlmpc/learning/curriculum.hpp"
@@ -64,9 +61,7 @@ class Trainer {
   /// A trainer whose rollouts use copies of `solver`.
   Trainer(const S& solver, TrainerOptions options) : options_(options) {
     options_.validate();
-    int t = options_.threads > 0 ? options_.threads
-                                 : static_cast<int>(std::thread::hardware_concurrency());
-    t = std::max(1, t);
+    const int t = worker_count(options_.threads, 64);
     for (int i = 0; i < t; ++i) workers_.push_back(std::make_unique<Worker>(solver));
   }
 
@@ -123,6 +118,7 @@ class Trainer {
     Eigen::VectorXd gradient = Eigen::VectorXd::Zero(policy.network().parameters().size());
     std::size_t task = 0;
     double reward_sum = 0;
+    const Eigen::Vector2d bounds = lateral_bounds(stage);
     for (int k = 0; k < k_count; ++k) {
       const Sample& s = samples[k];
       std::vector<double> rewards;
@@ -131,7 +127,6 @@ class Trainer {
                           tasks[task].point == static_cast<int>(p);
         const RewardContext::EpisodeSummary* ep = have ? &summaries[task] : nullptr;
         if (have) ++task;
-        const Eigen::Vector2d bounds = lateral_bounds(stage);
         const RewardContext ctx{s.points[p], policy.layout(), s.obs, bounds, ep};
         rewards.push_back(stage.reward.evaluate(ctx));
         if (p == 0 && k == 0 && ep != nullptr) rec.outcome = ep->outcome;
@@ -173,26 +168,8 @@ class Trainer {
 
   template <class F>
   void run_parallel(std::size_t count, F&& f) {
-    std::atomic<std::size_t> next{0};
-    std::exception_ptr error;
-    std::mutex mutex;
-    auto work = [&](Worker& w) {
-      for (std::size_t i = next++; i < count; i = next++) {
-        try {
-          f(w, i);
-        } catch (...) {
-          std::lock_guard lock(mutex);
-          if (!error) error = std::current_exception();
-          next = count;
-        }
-      }
-    };
-    const std::size_t used = std::min(workers_.size(), std::max<std::size_t>(count, 1));
-    std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < used; ++t) pool.emplace_back(work, std::ref(*workers_[t]));
-    work(*workers_[0]);
-    for (auto& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
+    const int used = static_cast<int>(std::min(workers_.size(), std::max<std::size_t>(count, 1)));
+    parallel_for(count, used, [&](int w, std::size_t i) { f(*workers_[w], i); });
   }
 
   TrainerOptions options_;
