@@ -13,15 +13,9 @@ add_executable(hlmpc-closed-loop closed_loop.cpp)
 target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
-add_executable(hlmpc-eval eval.cpp)
-target_link_libraries(hlmpc-eval PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
-                                         hlmpc_warnings)
-add_executable(hlmpc-episode episode.cpp)
-target_link_libraries(hlmpc-episode PRIVATE hlmpc::hlmpc CLI11::CLI11
-                                            nlohmann_json::nlohmann_json hlmpc_warnings)
-add_executable(hlmpc-train train.cpp)
-target_link_libraries(hlmpc-train PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
-                                          hlmpc_warnings)
-add_executable(hlmpc-stress stress.cpp)
-target_link_libraries(hlmpc-stress PRIVATE hlmpc::hlmpc CLI11::CLI11
-                                           nlohmann_json::nlohmann_json hlmpc_warnings)
+# The closed-loop programs: command line (CLI11) and JSON output.
+foreach(program eval episode train stress)
+  add_executable(hlmpc-${program} ${program}.cpp)
+  target_link_libraries(hlmpc-${program} PRIVATE hlmpc::hlmpc CLI11::CLI11
+                                                 nlohmann_json::nlohmann_json hlmpc_warnings)
+endforeach()
