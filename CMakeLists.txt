@@ -12,6 +12,7 @@ option(HLMPC_BUILD_EXAMPLES "Build the hlmpc example programs" ${HLMPC_TOP_LEVEL
 option(HLMPC_BUILD_BENCHMARKS "Build the hlmpc benchmarks" ${HLMPC_TOP_LEVEL})
 option(HLMPC_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(HLMPC_WITH_IPOPT "Build the IPOPT solver back end where IPOPT is found" ON)
+option(HLMPC_WITH_SUMO "Build the SUMO co-simulation where SUMO is found" ON)
 
 if(HLMPC_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -32,6 +33,8 @@ target_link_libraries(hlmpc INTERFACE Eigen3::Eigen NLopt::nlopt Threads::Thread
 
 # IPOPT is an optional, separately linked back end (header hlmpc/solvers/ipopt_solver.hpp).
 include(cmake/FindIpoptTarget.cmake)
+# SUMO likewise: the co-simulation (headers hlmpc/sumo/) links libsumocpp.
+include(cmake/FindSumoTarget.cmake)
 
 # Warnings for the project's own targets only; never forced on users of hlmpc.
 add_library(hlmpc_warnings INTERFACE)

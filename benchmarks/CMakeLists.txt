@@ -9,3 +9,7 @@ endif()
 add_executable(hlmpc-bench-closed-loop closed_loop.bench.cpp)
 target_link_libraries(hlmpc-bench-closed-loop PRIVATE hlmpc::hlmpc benchmark::benchmark
                                                       hlmpc_warnings)
+if(HLMPC_HAVE_SUMO)
+  add_executable(hlmpc-bench-sumo sumo.bench.cpp)
+  target_link_libraries(hlmpc-bench-sumo PRIVATE hlmpc_sumo benchmark::benchmark hlmpc_warnings)
+endif()

@@ -18,4 +18,7 @@ foreach(program eval episode train stress)
   add_executable(hlmpc-${program} ${program}.cpp)
   target_link_libraries(hlmpc-${program} PRIVATE hlmpc::hlmpc CLI11::CLI11
                                                  nlohmann_json::nlohmann_json hlmpc_warnings)
+  if(HLMPC_HAVE_SUMO)
+    target_link_libraries(hlmpc-${program} PRIVATE hlmpc_sumo)
+  endif()
 endforeach()

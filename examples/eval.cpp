@@ -29,6 +29,8 @@ nlohmann::json summary(const EvalOptions& o, const hlmpc::Evaluation& ev) {
   nlohmann::json j;
   j["method"] = display_name(o.common.method);
   j["scenario"] = o.common.scenario;
+  j["sim"] = o.common.sim;
+  if (o.common.sim == "sumo") j["road"] = o.common.road;
   j["curriculum"] = o.common.curriculum;
   j["trials"] = ev.trials.size();
   j["seed"] = o.seed;
@@ -81,8 +83,10 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
       100 * ci(0), 100 * ci(1), 100 * ev.rate(Outcome::collision), 100 * ev.rate(Outcome::timeout),
       ev.mean_episode_time(), 1e3 * ev.solve_time_quantile(0.5), 1e3 * ev.solve_time_quantile(0.99),
       1e3 * ev.solve_time_quantile(1.0), ev.fallback_steps());
-  std::printf("scenario %s, curriculum %d, seed %llu; %ld steps in %.2f s wall\n",
-              o.common.scenario.c_str(), o.common.curriculum,
+  const std::string sim =
+      o.common.sim == "sumo" ? " in SUMO (" + o.common.road + " road)" : std::string();
+  std::printf("scenario %s%s, curriculum %d, seed %llu; %ld steps in %.2f s wall\n",
+              o.common.scenario.c_str(), sim.c_str(), o.common.curriculum,
               static_cast<unsigned long long>(o.seed), ev.steps(), ev.wall_time);
 }
 
@@ -114,7 +118,7 @@ int main(int argc, char** argv) {
       hlmpc::EvaluationOptions eo;
       eo.trials = o.trials;
       eo.seed = o.seed;
-      eo.threads = o.threads;
+      eo.threads = threads_for(o.common.sim, o.threads);
       ProgressLine progress("trials", "trials");
       eo.progress = [&](int done, int total) { progress.update(done, total); };
       const hlmpc::Evaluation ev =

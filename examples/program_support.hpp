@@ -12,6 +12,9 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
+#if HLMPC_HAVE_SUMO
+#include "hlmpc/sumo/sumo_scenario.hpp"
+#endif
 
 namespace programs {
 
@@ -43,11 +46,33 @@ inline std::string display_name(Method m) {
   return "?";
 }
 
+/// Whether this build has the SUMO co-simulation.
+constexpr bool have_sumo() {
+#if HLMPC_HAVE_SUMO
+  return true;
+#else
+  return false;
+#endif
+}
+
+inline void add_simulator_options(CLI::App& app, std::string& sim, std::string& road) {
+  app.add_option("--sim", sim,
+                 "numeric (hlmpc's own traffic) or sumo (co-simulation with SUMO; trials run one "
+                 "at a time)")
+      ->check(CLI::IsMember({"numeric", "sumo"}))
+      ->capture_default_str();
+  app.add_option("--road", road, "with --sim sumo: straight or ring (a curved ring-road section)")
+      ->check(CLI::IsMember({"straight", "ring"}))
+      ->capture_default_str();
+}
+
 /// Options every closed-loop program takes.
 struct CommonOptions {
   Method method = Method::he;
   std::string policy;
   std::string scenario = "paper";
+  std::string sim = "numeric";
+  std::string road = "straight";
   int curriculum = 3;
   int max_iterations = 200;
 };
@@ -62,6 +87,7 @@ inline void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
       ->check(CLI::IsMember({"paper", "reference"}))
       ->capture_default_str();
+  add_simulator_options(app, o.sim, o.road);
   app.add_option("--curriculum", o.curriculum, "scenario setting 1, 2 or 3")
       ->check(CLI::Range(1, 3))
       ->capture_default_str();
@@ -103,16 +129,45 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
   return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&file.policy});
 }
 
-/// Calls f(Sc{}) with the scenario type named by `name` ("paper" or "reference") — the tag
-/// argument carries the type; f receives the curriculum's settings as its second argument.
+/// Calls f(Sc{}) with the scenario type named by the options (--scenario paper or reference;
+/// --sim sumo: the paper's scenario in SUMO) — the tag argument carries the type; f receives the
+/// curriculum's settings as its second argument.
 template <class F>
 int with_scenario(const CommonOptions& o, F&& f) {
+  if (o.sim == "sumo") {
+    if (o.scenario != "paper") {
+      throw std::invalid_argument("--sim sumo runs the paper scenario only, not --scenario " +
+                                  o.scenario);
+    }
+#if HLMPC_HAVE_SUMO
+    auto settings = hlmpc::SumoLaneChangeSettings::curriculum(o.curriculum);
+    settings.network.road = o.road == "ring" ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
+    return f(static_cast<hlmpc::SumoLaneChangeScenario*>(nullptr), settings);
+#else
+    throw std::invalid_argument(
+        "--sim sumo: this build has no SUMO co-simulation (install Debian's sumo package and "
+        "reconfigure)");
+#endif
+  }
+  if (o.road != "straight") throw std::invalid_argument("--road needs --sim sumo");
   if (o.scenario == "reference") {
     return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
              hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum));
   }
   return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
            hlmpc::LaneChangeSettings::curriculum(o.curriculum));
+}
+
+/// Worker threads for `requested` under simulator `sim`: libsumo runs one simulation per
+/// process, so SUMO runs use one (and say so when more were asked for).
+inline int threads_for(const std::string& sim, int requested) {
+  if (sim != "sumo") return requested;
+  if (requested != 1) {
+    std::fprintf(stderr,
+                 "note: with --sim sumo the episodes run one at a time (libsumo runs one "
+                 "simulation per process)\n");
+  }
+  return 1;
 }
 
 /// A progress line on stderr, "label done/total, rate/s, ETA", redrawn at most 4 times a second.

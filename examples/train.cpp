@@ -3,6 +3,9 @@
 // mpc-se3-crl (the SE(3) layout through C1 -> C2 -> C3). Writes DIR/policy.json (final),
 // DIR/policy_<stage>.json at each stage's end, DIR/checkpoint.json (every --checkpoint-every
 // updates) and DIR/training.csv; --resume DIR continues a killed run from its checkpoint.
+// With --sim sumo, --resume DIR instead fine-tunes DIR's final policy in the SUMO co-simulation
+// (one stage of curriculum 3, R_LC), written to --out (default DIR/sumo); a killed fine-tuning
+// run resumes from its own checkpoint in --out.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -19,6 +22,9 @@ namespace fs = std::filesystem;
 struct TrainOptions {
   Method method = Method::crl;
   std::string scenario = "paper";
+  std::string sim = "numeric";
+  std::string road = "straight";
+  std::string fine_tune_from;  // --sim sumo: the numerical run whose policy.json is fine-tuned
   std::uint64_t seed = 1;
   std::string updates;
   int threads = 0;
@@ -30,11 +36,13 @@ struct TrainOptions {
   int scenarios_per_update = 1;
 };
 
-std::vector<int> parse_updates(const std::string& text, Method m) {
-  const std::size_t want = m == Method::rl ? 1 : 3;
+std::vector<int> parse_updates(const std::string& text, Method m, bool fine_tune) {
+  const std::size_t want = m == Method::rl || fine_tune ? 1 : 3;
   std::vector<int> v;
   if (text.empty()) {
-    v = m == Method::rl ? std::vector<int>{300} : std::vector<int>{100, 100, 100};
+    v = fine_tune         ? std::vector<int>{20}
+        : m == Method::rl ? std::vector<int>{300}
+                          : std::vector<int>{100, 100, 100};
   } else {
     std::stringstream in(text);
     std::string item;
@@ -61,9 +69,13 @@ std::vector<int> parse_updates(const std::string& text, Method m) {
 }
 
 template <class Sc>
-hlmpc::Curriculum<Sc> curriculum_for(Method m, const std::vector<int>& updates) {
-  return m == Method::rl ? hlmpc::rl_curriculum<Sc>(updates[0])
-                         : hlmpc::crl_curriculum<Sc>(updates);
+hlmpc::Curriculum<Sc> curriculum_for(const TrainOptions& o, const std::vector<int>& updates,
+                                     const typename Sc::Settings& c3) {
+  if (!o.fine_tune_from.empty()) {
+    return {{{"SUMO-C3", c3, hlmpc::lane_change_reward_with(2.0), updates[0]}}};
+  }
+  return o.method == Method::rl ? hlmpc::rl_curriculum<Sc>(updates[0])
+                                : hlmpc::crl_curriculum<Sc>(updates);
 }
 
 // The normalisation statistics of everything the policy will see: all stages' scenarios.
@@ -88,6 +100,9 @@ nlohmann::json training_json(const TrainOptions& o, const std::vector<int>& upda
                              const std::vector<std::string>& names, long done) {
   return {{"method", display_name(o.method)},
           {"scenario", o.scenario},
+          {"sim", o.sim},
+          {"road", o.road},
+          {"fine_tuned_from", o.fine_tune_from},
           {"seed", o.seed},
           {"stage_names", names},
           {"stage_updates", updates},
@@ -124,9 +139,9 @@ std::vector<std::string> read_rows(const fs::path& csv, long keep, double& wall)
 }
 
 template <class Sc>
-int train(const TrainOptions& o, const typename Sc::Settings*) {
-  const std::vector<int> updates = parse_updates(o.updates, o.method);
-  const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o.method, updates);
+int train(const TrainOptions& o, const typename Sc::Settings& c3) {
+  const std::vector<int> updates = parse_updates(o.updates, o.method, !o.fine_tune_from.empty());
+  const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o, updates, c3);
   curriculum.validate();
   std::vector<std::string> names;
   for (const auto& s : curriculum.stages) names.push_back(s.name);
@@ -143,17 +158,35 @@ int train(const TrainOptions& o, const typename Sc::Settings*) {
     const fs::path dir(o.resume);
     state.emplace(hlmpc::load_policy(dir / "checkpoint.json"));
     const nlohmann::json expected = training_json(o, updates, names, 0);
-    for (const char* key : {"method", "scenario", "seed", "stage_updates", "central_differences",
-                            "scenarios_per_update", "max_iterations"}) {
-      if (state->training.value(key, nlohmann::json()) != expected[key]) {
+    for (const char* key :
+         {"method", "scenario", "sim", "road", "fine_tuned_from", "seed", "stage_updates",
+          "central_differences", "scenarios_per_update", "max_iterations"}) {
+      // Checkpoints from before the SUMO co-simulation have no sim, road or source.
+      const std::string k = key;
+      const nlohmann::json missing = k == "sim"               ? nlohmann::json("numeric")
+                                     : k == "road"            ? nlohmann::json("straight")
+                                     : k == "fine_tuned_from" ? nlohmann::json("")
+                                                              : nlohmann::json();
+      const nlohmann::json got = state->training.value(key, missing);
+      if (got != expected[key]) {
         throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
-                                    state->training.value(key, nlohmann::json()).dump() +
-                                    ", this run's is " + expected[key].dump());
+                                    got.dump() + ", this run's is " + expected[key].dump());
       }
     }
     start = state->training.at("updates_done").get<long>();
     rows = read_rows(dir / "training.csv", start, wall_offset);
     std::fprintf(stderr, "resuming %s at update %ld of %ld\n", o.resume.c_str(), start,
+                 curriculum.total_updates());
+  } else if (!o.fine_tune_from.empty()) {
+    const fs::path from = fs::path(o.fine_tune_from) / "policy.json";
+    state.emplace(hlmpc::load_policy(from));
+    if (state->policy.layout() != layout) {
+      throw std::invalid_argument("--resume " + o.fine_tune_from + ": its policy has the " +
+                                  std::string(hlmpc::to_string(state->policy.layout())) +
+                                  " layout, but " + display_name(o.method) + " needs " +
+                                  std::string(hlmpc::to_string(layout)));
+    }
+    std::fprintf(stderr, "fine-tuning %s in SUMO for %ld updates\n", from.c_str(),
                  curriculum.total_updates());
   } else {
     const auto norm = normalisation_for(curriculum);
@@ -169,7 +202,7 @@ int train(const TrainOptions& o, const typename Sc::Settings*) {
   ss.max_iterations = o.max_iterations;
   hlmpc::TrainerOptions to;
   to.seed = o.seed;
-  to.threads = o.threads;
+  to.threads = threads_for(o.sim, o.threads);
   to.central_differences = o.central;
   to.scenarios_per_update = o.scenarios_per_update;
   hlmpc::Trainer<Sc, Solver> trainer(Solver(problem, ss), to);
@@ -238,6 +271,7 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
       ->check(CLI::IsMember({"paper", "reference"}))
       ->capture_default_str();
+  add_simulator_options(app, o.sim, o.road);
   app.add_option("--checkpoint-every", o.checkpoint_every, "updates between checkpoints")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
@@ -250,16 +284,35 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (o.sim == "sumo") {
+    if (o.resume.empty()) {
+      std::cerr << "hlmpc-train: --sim sumo fine-tunes a trained policy: give --resume DIR (a "
+                   "finished run of hlmpc-train)\n";
+      return 2;
+    }
+    o.fine_tune_from = o.resume;
+    if (o.out.empty()) o.out = (fs::path(o.resume) / "sumo").string();
+    // A killed fine-tuning run continues from its own checkpoint.
+    o.resume = fs::exists(fs::path(o.out) / "checkpoint.json") ? o.out : "";
+  }
   if (o.out.empty()) o.out = o.resume;
   if (o.out.empty()) {
     std::cerr << "hlmpc-train: --out DIR is required (or --resume DIR)\n";
     return 2;
   }
   try {
-    if (o.scenario == "reference") {
-      return train<hlmpc::ReferenceScenario>(o, nullptr);
-    }
-    return train<hlmpc::LaneChangeScenario>(o, nullptr);
+    CommonOptions common;
+    common.scenario = o.scenario;
+    common.sim = o.sim;
+    common.road = o.road;
+    return with_scenario(common, [&](auto* tag, const auto&) {
+      using Sc = std::remove_pointer_t<decltype(tag)>;
+      auto c3 = Sc::Settings::curriculum(3);
+      if constexpr (requires { c3.network.road; }) {
+        c3.network.road = o.road == "ring" ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
+      }
+      return train<Sc>(o, c3);
+    });
   } catch (const std::exception& e) {
     std::cerr << "\nhlmpc-train: " << e.what() << "\n";
     return 2;

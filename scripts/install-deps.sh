@@ -7,6 +7,7 @@ packages=(
   doctest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
   coinor-libipopt-dev doxygen python3 python3-matplotlib
   clang libclang-rt-14-dev
+  sumo
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -6,6 +6,7 @@ set(HLMPC_TEST_SOURCES
   mpc/mpc.test.cpp
   solvers/solvers.test.cpp
   scenario/scenario.test.cpp
+  scenario/centreline.test.cpp
   closed_loop/closed_loop.test.cpp
   closed_loop/faults.test.cpp
   learning/learning.test.cpp
@@ -75,6 +76,26 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(episode_trained_crl PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL, ")
   add_test(NAME train_bad_updates COMMAND hlmpc-train --method mpc-crl --updates 1,2 --out ${train_dir}/bad)
   set_tests_properties(train_bad_updates PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME eval_road_needs_sumo COMMAND hlmpc-eval --method mpc-he --trials 2 --road ring)
+  set_tests_properties(eval_road_needs_sumo PROPERTIES WILL_FAIL TRUE)
+  if(HLMPC_HAVE_SUMO)
+    # The SUMO co-simulation through the programs: evaluation, one episode, fine-tuning.
+    add_test(NAME eval_sumo_short COMMAND hlmpc-eval --method mpc-he --trials 3 --sim sumo --threads 2
+                                      --json ${CMAKE_CURRENT_BINARY_DIR}/eval_sumo.json)
+    set_tests_properties(eval_sumo_short PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE +3 .*in SUMO \\(straight road\\)")
+    add_test(NAME eval_sumo_ring COMMAND hlmpc-eval --method mpc-he --trials 2 --sim sumo --road ring)
+    set_tests_properties(eval_sumo_ring PROPERTIES PASS_REGULAR_EXPRESSION "in SUMO \\(ring road\\)")
+    add_test(NAME eval_sumo_reference_refused COMMAND hlmpc-eval --method mpc-he --trials 2 --sim sumo --scenario reference)
+    set_tests_properties(eval_sumo_reference_refused PROPERTIES WILL_FAIL TRUE)
+    add_test(NAME episode_sumo COMMAND hlmpc-episode --method mpc-he --sim sumo --trial 2 --out ${train_dir}/episode_sumo)
+    set_tests_properties(episode_sumo PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE, ")
+    add_test(NAME eval_sumo_trained_crl COMMAND hlmpc-eval --method mpc-crl --policy ${train_dir}/crl/policy.json --trials 2 --sim sumo)
+    set_tests_properties(eval_sumo_trained_crl PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL +2 ")
+    add_test(NAME train_sumo_fine_tune COMMAND hlmpc-train --method mpc-crl --sim sumo --resume ${train_dir}/crl --out ${train_dir}/crl_sumo --updates 1)
+    set_tests_properties(train_sumo_fine_tune PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL: 1 updates")
+    add_test(NAME train_sumo_needs_source COMMAND hlmpc-train --method mpc-crl --sim sumo --out ${train_dir}/no_source)
+    set_tests_properties(train_sumo_needs_source PROPERTIES WILL_FAIL TRUE)
+  endif()
   add_test(NAME train_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:hlmpc-train> ${train_dir}/resume)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
@@ -117,4 +138,11 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
   target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   doctest_discover_tests(hlmpc_allocation_tests TEST_PREFIX "allocation: ")
+endif()
+
+# The SUMO co-simulation, where SUMO is installed (.ci/run installs it).
+if(HLMPC_HAVE_SUMO)
+  add_executable(hlmpc_sumo_tests test_main.cpp sumo/sumo.test.cpp)
+  target_link_libraries(hlmpc_sumo_tests PRIVATE hlmpc_sumo doctest::doctest hlmpc_warnings)
+  doctest_discover_tests(hlmpc_sumo_tests)
 endif()

@@ -29,6 +29,7 @@
 #include "hlmpc/mpc/solve_result.hpp"
 #include "hlmpc/mpc/solver_concept.hpp"
 #include "hlmpc/mpc/tracking.hpp"
+#include "hlmpc/scenario/centreline.hpp"
 #include "hlmpc/scenario/geometry.hpp"
 #include "hlmpc/scenario/lane_change_scenario.hpp"
 #include "hlmpc/scenario/reference_scenario.hpp"

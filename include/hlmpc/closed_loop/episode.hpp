@@ -61,6 +61,16 @@ MpcSettings<M> mpc_settings_for(const typename Sc::Settings& scenario, MpcSettin
   return base;
 }
 
+/// A scenario that moves the ego itself: `step_ego(model, x, u, dt)` returns the ego's next state
+/// in the scenario's frame. The runner uses it instead of `model.step` where a scenario has it:
+/// a scenario on a curved road integrates the model in its world frame, and one backed by an
+/// external simulator places the ego there.
+template <class Sc, class M>
+concept StepsEgo = VehicleModel<M> &&
+    requires(Sc& s, const M& model, const State<M>& x, const Input<M>& u, double dt) {
+  { s.step_ego(model, x, u, dt) } -> std::convertible_to<State<M>>;
+};
+
 /// Options of one episode.
 struct EpisodeOptions {
   double car_length = 4.0;  ///< ego body [m]
@@ -159,7 +169,12 @@ Episode<typename S::Model> run_episode(Sc& scenario, MpcController<S>& controlle
       rec.contact = contact;
       ep.log.push_back(std::move(rec));
     }
-    State<M> next = problem.model().step(in.x0, step.u, set.dt);
+    State<M> next;
+    if constexpr (StepsEgo<Sc, M>) {
+      next = scenario.step_ego(problem.model(), in.x0, step.u, set.dt);
+    } else {
+      next = problem.model().step(in.x0, step.u, set.dt);
+    }
     if (!next.allFinite()) {
       // The plant itself produced a non-finite state: stop here rather than pass NaN on.
       ep.steps = k + 1;
