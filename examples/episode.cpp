@@ -109,6 +109,8 @@ int main(int argc, char** argv) {
       nlohmann::json scene;
       scene["method"] = display_name(o.method);
       scene["scenario"] = o.scenario;
+      scene["sim"] = o.sim;
+      if (o.sim == "sumo") scene["road"] = o.road;
       scene["curriculum"] = o.curriculum;
       scene["seed"] = seed;
       scene["trial"] = trial;

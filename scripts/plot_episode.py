@@ -92,7 +92,9 @@ def key_frames(directory, steps, plan, traffic, scene, times):
         fig.colorbar(sc_plan if sc_plan is not None else sc_exec, ax=ax, pad=0.01, fraction=0.03,
                      label="v_x [m/s]\nred: planned\nblue: executed")
     axes[-1, 0].set_xlabel("x [m]")
-    fig.suptitle(f"{scene['method']}, {scene['scenario']} scenario, curriculum "
+    where = (f" in SUMO ({scene.get('road', 'straight')} road, centreline frame)"
+             if scene.get("sim") == "sumo" else "")
+    fig.suptitle(f"{scene['method']}, {scene['scenario']} scenario{where}, curriculum "
                  f"{scene['curriculum']}, trial {scene['trial']} (seed {scene['seed']}): "
                  f"{scene['outcome']} after {scene['duration_s']:.1f} s", fontsize=10)
     save(fig, os.path.join(directory, "keyframes.png"))

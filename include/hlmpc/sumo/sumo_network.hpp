@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>  // environ (g++ defines _GNU_SOURCE)
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -26,8 +27,6 @@
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/io/atomic_file.hpp"
 #include "hlmpc/scenario/centreline.hpp"
-
-extern char** environ;
 
 namespace hlmpc {
 
@@ -225,7 +224,7 @@ class SumoNetwork {
     posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_adddup2(&actions, 1, 2);
     pid_t pid = 0;
-    const int spawned = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+    const int spawned = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), ::environ);
     posix_spawn_file_actions_destroy(&actions);
     if (spawned != 0) {
       throw std::runtime_error("cannot run " + settings_.netconvert +
