@@ -67,4 +67,10 @@ inline bool overlaps(const OrientedBox& a, const OrientedBox& b) {
   return true;
 }
 
+/// True when the box sticks out of the lateral band [lower, upper] (the road between its edges).
+inline bool leaves_band(const OrientedBox& b, double lower, double upper) {
+  const Eigen::Vector2d ey = b.lateral_extent();
+  return ey(0) < lower || ey(1) > upper;
+}
+
 }  // namespace hlmpc

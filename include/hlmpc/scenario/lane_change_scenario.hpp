@@ -134,6 +134,17 @@ struct LaneChangeSettings {
   }
 };
 
+/// The paper's success test: `ego` lies between the bumpers of `rear` and `front` (the cars around
+/// the gap), within `merge_lateral_tolerance` of the middle lane's centre and
+/// `merge_heading_tolerance` of its direction.
+inline bool merged_into_gap(const OrientedBox& ego, const OrientedBox& rear,
+                            const OrientedBox& front, const LaneChangeSettings& s) {
+  const Eigen::Vector2d ex = ego.longitudinal_extent();
+  return ex(0) >= rear.longitudinal_extent()(1) && ex(1) <= front.longitudinal_extent()(0) &&
+         std::abs(ego.y - (s.ego_lane_y + s.lane_width)) <= s.merge_lateral_tolerance &&
+         std::abs(ego.heading) <= s.merge_heading_tolerance;
+}
+
 /// The paper's scenario (spec §4). The gap ("chance") is the 12 m free space between two cars of
 /// the middle lane; all middle-lane cars move with one flow speed, an Ornstein-Uhlenbeck process
 /// around `flow_speed_mean` (never negative), plus small per-car longitudinal and lateral
@@ -226,20 +237,15 @@ class LaneChangeScenario {
         return o.kind == Obstacle::Kind::dead_end ? Contact::dead_end : Contact::vehicle;
       }
     }
-    const Eigen::Vector2d ey = ego.lateral_extent();
-    if (ey(0) < lane_lines_.front() || ey(1) > lane_lines_.back()) return Contact::road_edge;
+    if (leaves_band(ego, lane_lines_.front(), lane_lines_.back())) return Contact::road_edge;
     return Contact::none;
   }
 
-  /// Success condition: the body lies between the bumpers around the gap, within
-  /// `merge_lateral_tolerance` of the gap lane's centre, heading within `merge_heading_tolerance`.
+  /// Success condition (merged_into_gap): the body lies between the bumpers around the gap,
+  /// within `merge_lateral_tolerance` of the gap lane's centre, heading within
+  /// `merge_heading_tolerance`.
   bool merged(const OrientedBox& ego) const {
-    const Eigen::Vector2d ex = ego.longitudinal_extent();
-    const double rear = obstacles_[0].body.longitudinal_extent()(1);
-    const double front = obstacles_[s_.cars_behind].body.longitudinal_extent()(0);
-    return ex(0) >= rear && ex(1) <= front &&
-           std::abs(ego.y - lane_y(1)) <= s_.merge_lateral_tolerance &&
-           std::abs(ego.heading) <= s_.merge_heading_tolerance;
+    return merged_into_gap(ego, obstacles_[0].body, obstacles_[s_.cars_behind].body, s_);
   }
 
  private:

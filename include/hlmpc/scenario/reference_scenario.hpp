@@ -170,8 +170,7 @@ class ReferenceScenario {
     for (const Obstacle& o : obstacles_) {
       if (overlaps(ego, o.body)) return Contact::vehicle;
     }
-    const Eigen::Vector2d ey = ego.lateral_extent();
-    if (ey(0) < lane_lines_.front() || ey(1) > lane_lines_.back()) return Contact::road_edge;
+    if (leaves_band(ego, lane_lines_.front(), lane_lines_.back())) return Contact::road_edge;
     return Contact::none;
   }
 

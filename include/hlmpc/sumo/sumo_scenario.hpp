@@ -219,21 +219,14 @@ class SumoLaneChangeScenario {
       if (overlaps(ego_world, world_bodies_[i])) return Contact::vehicle;
     }
     if (overlaps(ego, obstacles_.back().body)) return Contact::dead_end;
-    const Eigen::Vector2d ey = ego.lateral_extent();
-    if (ey(0) < lane_lines_.front() || ey(1) > lane_lines_.back()) return Contact::road_edge;
+    if (leaves_band(ego, lane_lines_.front(), lane_lines_.back())) return Contact::road_edge;
     return Contact::none;
   }
 
-  /// Success: the ego body between the bumpers around the gap, centred in the middle lane and
-  /// aligned with it (the numerical scenario's test, on SUMO's positions).
+  /// Success: the numerical scenario's test (merged_into_gap), on SUMO's positions.
   bool merged(const OrientedBox& ego) const {
-    const Eigen::Vector2d ex = ego.longitudinal_extent();
-    const double rear = obstacles_[0].body.longitudinal_extent()(1);
-    const double front = obstacles_[s_.traffic.cars_behind].body.longitudinal_extent()(0);
-    return ex(0) >= rear && ex(1) <= front &&
-           std::abs(ego.y - (s_.traffic.ego_lane_y + s_.traffic.lane_width)) <=
-               s_.traffic.merge_lateral_tolerance &&
-           std::abs(ego.heading) <= s_.traffic.merge_heading_tolerance;
+    return merged_into_gap(ego, obstacles_[0].body, obstacles_[s_.traffic.cars_behind].body,
+                           s_.traffic);
   }
 
   /// SUMO's id of the ego vehicle.
