@@ -57,8 +57,10 @@ struct Obstacle {
 using Observation = Eigen::Matrix<double, 10, 1>;
 
 /// A traffic scenario: sampled from settings and a seed, it owns the traffic, advances it in
-/// time (independently of the ego: traffic does not react to the ego, so one seed is one traffic
-/// history), and judges the ego's body.
+/// time, and judges the ego's body. In the numerical scenarios the traffic does not react to the
+/// ego, so one seed is one traffic history; a co-simulated one (SumoLaneChangeScenario) learns
+/// the ego's pose through the optional `step_ego` (the StepsEgo concept), and its traffic may
+/// react.
 ///
 /// - `S(settings, seed)`: a sampled scenario at time 0;
 /// - `ego_start()`: the ego's initial pose; `lateral_bounds()`: the MPC's road bounds on p_y;
