@@ -111,6 +111,14 @@ int main(int argc, char** argv) {
       scene["scenario"] = o.scenario;
       scene["sim"] = o.sim;
       if (o.sim == "sumo") scene["road"] = o.road;
+      if constexpr (requires { scenario.shift(); }) {
+        // The road's centreline (from the world origin along +x; a ring turns left), and where
+        // the scenario's frame sits on it: for plots in the world frame.
+        const auto& net = scenario.settings().network;
+        scene["centreline"] = {{"shape", std::string(hlmpc::to_string(net.road))},
+                               {"radius", net.ring_radius},
+                               {"shift", scenario.shift()}};
+      }
       scene["curriculum"] = o.curriculum;
       scene["seed"] = seed;
       scene["trial"] = trial;

@@ -5,7 +5,8 @@ action profiles of Fig. 4.
     python3 scripts/plot_episode.py DIR [--times 1.0 3.8 5.9]
 
 reads DIR/episode.csv, DIR/plan.csv, DIR/traffic.csv, DIR/scene.json and writes
-DIR/keyframes.png and DIR/profiles.png (written to a temporary name, then renamed).
+DIR/keyframes.png and DIR/profiles.png (written to a temporary name, then renamed); for a SUMO
+run (scene.json has a centreline) also DIR/world.png, the episode in the world frame.
 """
 import argparse
 import csv
@@ -100,6 +101,57 @@ def key_frames(directory, steps, plan, traffic, scene, times):
     save(fig, os.path.join(directory, "keyframes.png"))
 
 
+def to_world(centreline, x, y):
+    """World point of scenario-frame (x, y) on the road's centreline."""
+    s = x + centreline["shift"]
+    if centreline["shape"] != "ring":
+        return s, y
+    r = centreline["radius"]
+    theta = s / r
+    return (r - y) * math.sin(theta), r - (r - y) * math.cos(theta)
+
+
+def world_view(directory, steps, traffic, scene, time):
+    """The road, the ego's path and the traffic at `time`, in the world frame."""
+    cl = scene["centreline"]
+    executed = [s for s in steps if s["px"] != ""]
+    xs = [num(s, "px") for s in executed]
+    lo, hi = min(xs) - 40, max(xs) + 60
+    fig, ax = plt.subplots(figsize=(9, 7))
+    for i, d in enumerate(scene["lane_lines"]):
+        pts = [to_world(cl, lo + (hi - lo) * k / 200, d) for k in range(201)]
+        edge = i in (0, len(scene["lane_lines"]) - 1)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], color="black",
+                lw=1.2 if edge else 0.7, ls="-" if edge else "--")
+    index = min(range(len(executed)), key=lambda i: abs(num(executed[i], "t") - time))
+    step = int(executed[index]["step"])
+    colours = {"flow": "#9aa5b1", "front": "#e8a33d", "dead_end": "#333333"}
+    for r in traffic:
+        if int(r["step"]) != step or r["kind"] == "dead_end":
+            continue
+        x, y = num(r, "x"), num(r, "y")
+        if not lo <= x <= hi:
+            continue
+        box = [to_world(cl, px, py) for px, py in corners(x, y, num(r, "heading"), num(r, "length"),
+                                                          num(r, "width"))]
+        ax.add_patch(Polygon(box, closed=True, fc=colours.get(r["kind"], "grey"), ec="black",
+                             lw=0.4))
+    path = [to_world(cl, num(s, "px"), num(s, "py")) for s in executed]
+    ax.plot([p[0] for p in path], [p[1] for p in path], color="#1f4e9c", lw=1.5,
+            label="ego path (executed)")
+    e = executed[index]
+    ego = [to_world(cl, px, py) for px, py in corners(num(e, "px"), num(e, "py"), num(e, "phi"),
+                                                      4.0, 2.0)]
+    ax.add_patch(Polygon(ego, closed=True, fc="#d62728", ec="black", lw=0.6, label="ego"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("world x [m]")
+    ax.set_ylabel("world y [m]")
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(f"{scene['method']} in SUMO, {cl['shape']} road (world frame), traffic at "
+                 f"t = {num(e, 't'):.1f} s: {scene['outcome']}", fontsize=10)
+    save(fig, os.path.join(directory, "world.png"))
+
+
 def profiles(directory, steps, scene):
     applied = [s for s in steps if s["a"] != ""]
     executed = [s for s in steps if s["px"] != ""]
@@ -142,7 +194,11 @@ def main():
     times = args.times or [duration / 6, duration / 2, 5 * duration / 6]
     key_frames(d, steps, plan, traffic, scene, times)
     profiles(d, steps, scene)
-    print(f"wrote {d}/keyframes.png and {d}/profiles.png")
+    if "centreline" in scene:
+        world_view(d, steps, traffic, scene, times[1])
+        print(f"wrote {d}/keyframes.png, {d}/profiles.png and {d}/world.png")
+    else:
+        print(f"wrote {d}/keyframes.png and {d}/profiles.png")
 
 
 if __name__ == "__main__":
