@@ -4,6 +4,8 @@
 #   asan-full  the whole CTest suite (programs included) under ASan + UBSan (slow to build)
 #   tsan       the parallel evaluation and training tests under ThreadSanitizer
 #   all        asan and tsan
+#              and, where SUMO is installed, the SUMO co-simulation's tests (hlmpc_sumo_tests; leaks
+#              inside SUMO's own libraries suppressed: scripts/lsan-sumo.supp)
 #   ci         what CI runs within its time budget: asan without its five slowest cases (solver
 #              stress, SLSQP cold start, and the three threaded tests, which tsan covers), and
 #              tsan on the two determinism tests
@@ -22,6 +24,11 @@ if [[ $what == asan || $what == all || $what == ci ]]; then
     build-asan/bin/hlmpc_tests -tce="$slow"
   else
     build-asan/bin/hlmpc_tests
+  fi
+  if cmake --build build-asan --target help | grep hlmpc_sumo_tests > /dev/null; then
+    cmake --build build-asan -j "$jobs" --target hlmpc_sumo_tests
+    ASAN_OPTIONS=$ASAN_OPTIONS LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan-sumo.supp \
+      build-asan/bin/hlmpc_sumo_tests
   fi
 fi
 if [[ $what == asan-full ]]; then
