@@ -97,6 +97,10 @@ if(HLMPC_BUILD_EXAMPLES)
     set_tests_properties(eval_sumo_trained_crl PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL +2 ")
     add_test(NAME train_sumo_fine_tune COMMAND hlmpc-train --method mpc-crl --sim sumo --resume ${train_dir}/crl --out ${train_dir}/crl_sumo --updates 1)
     set_tests_properties(train_sumo_fine_tune PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL: 1 updates")
+    add_test(NAME train_sumo_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sumo_resume_test.sh
+                                                      $<TARGET_FILE:hlmpc-train> ${train_dir}/crl ${train_dir}/sumo_resume)
+    set_tests_properties(train_sumo_resume_after_sigkill PROPERTIES FIXTURES_REQUIRED trained_crl
+                         PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
     add_test(NAME train_sumo_needs_source COMMAND hlmpc-train --method mpc-crl --sim sumo --out ${train_dir}/no_source)
     set_tests_properties(train_sumo_needs_source PROPERTIES WILL_FAIL TRUE)
   endif()
