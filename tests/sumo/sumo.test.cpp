@@ -45,12 +45,17 @@ TEST_CASE("sumo: the generated road has the numerical scenario's lanes") {
       const auto& shape = net.lane(false, lane).shape;
       for (const auto& p : {shape.front(), shape[shape.size() / 2], shape.back()}) {
         const auto f = net.centreline().to_frame({p.x(), p.y(), 0.0});
-        CHECK(f.d == doctest::Approx(-2.5 + 5.0 * lane).epsilon(1e-3));
+        CHECK(std::abs(f.d - (-2.5 + 5.0 * lane)) < 0.01);  // SUMO offsets the sampled shape
       }
     }
-    // The ego lane ends a little before closure_s (SUMO's junction), the dead end is there.
-    CHECK(net.ego_lane_end_s() < settings.network.closure_s);
-    CHECK(net.ego_lane_end_s() > settings.network.closure_s - 10);
+    // The ego lane ends at closure_s (a junction of radius 0), the dead end is there, and the
+    // other lanes go on without a gap.
+    CHECK(std::abs(net.ego_lane_end_s() - settings.network.closure_s) < 0.1);
+    for (int lane = 1; lane < 3; ++lane) {
+      const auto end = net.lane(false, lane).shape.back();
+      const auto start = net.lane(true, lane - 1).shape.front();
+      CHECK((end - start).norm() < 0.1);
+    }
     CHECK(sc.dead_end_x() + sc.shift() == doctest::Approx(net.ego_lane_end_s()));
   }
 }
@@ -70,6 +75,15 @@ TEST_CASE("sumo: at time 0 every car stands where the numerical scenario puts it
   CHECK(ego.s == doctest::Approx(numeric.ego_start().x).epsilon(0.05));
   CHECK(ego.d == doctest::Approx(-2.5).epsilon(1e-3));
   CHECK_THROWS_AS(sc.advance(0.05), hlmpc::invalid_argument);  // not SUMO's step length
+  // The start is collision-free: no two cars of the traffic overlap.
+  for (int k = 0; k < 20; ++k) {
+    for (const auto& c : libsumo::Simulation::getCollisions()) {
+      const bool ego = c.collider == SumoLaneChangeScenario::ego_id ||
+                       c.victim == SumoLaneChangeScenario::ego_id;
+      CHECK_MESSAGE(ego, (c.collider + " hit " + c.victim));
+    }
+    sc.advance(0.1);
+  }
 }
 
 TEST_CASE("sumo: an MPC-HE episode runs end to end, the ego placed in SUMO every step") {

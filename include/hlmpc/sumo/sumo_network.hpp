@@ -139,7 +139,7 @@ class SumoNetwork {
     const auto node = [&](const char* id, double s, double d) {
       const WorldPose p = centreline_.to_world({s, d, 0.0});
       return std::string("  <node id=\"") + id + "\" x=\"" + number(p.x) + "\" y=\"" + number(p.y) +
-             "\" type=\"priority\"/>\n";
+             "\" type=\"priority\" radius=\"0\"/>\n";
     };
     write_file_atomically(directory_ / "road.nod.xml",
                           "<nodes>\n" + node("start", 0.0, 0.5 * w) +
@@ -180,8 +180,9 @@ class SumoNetwork {
     return lanes_[i];
   }
 
-  /// Frame arc length where the ego lane ends, as SUMO built it (the junction shortens the lane
-  /// a little before `closure_s`).
+  /// Frame arc length where the ego lane ends, as SUMO built it: at `closure_s` (within a few
+  /// centimetres on the ring), since the junction there has radius 0; so no lane is shortened
+  /// and no car starts inside a junction.
   double ego_lane_end_s() const {
     const Eigen::Vector2d end = lanes_[0].shape.back();
     return centreline_.to_frame({end.x(), end.y(), 0.0}).s;
