@@ -97,14 +97,17 @@ if(HLMPC_BUILD_EXAMPLES)
     set_tests_properties(eval_sumo_trained_crl PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL +2 ")
     add_test(NAME train_sumo_fine_tune COMMAND hlmpc-train --method mpc-crl --sim sumo --resume ${train_dir}/crl --out ${train_dir}/crl_sumo --updates 1)
     set_tests_properties(train_sumo_fine_tune PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL: 1 updates")
-    add_test(NAME train_sumo_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sumo_resume_test.sh
-                                                      $<TARGET_FILE:hlmpc-train> ${train_dir}/crl ${train_dir}/sumo_resume)
+    add_test(NAME train_sumo_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
+             $<TARGET_FILE:hlmpc-train> ${train_dir}/sumo_resume 2 rerun
+             --method mpc-crl --sim sumo --resume ${train_dir}/crl --updates 4 --checkpoint-every 1)
     set_tests_properties(train_sumo_resume_after_sigkill PROPERTIES FIXTURES_REQUIRED trained_crl
                          PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
     add_test(NAME train_sumo_needs_source COMMAND hlmpc-train --method mpc-crl --sim sumo --out ${train_dir}/no_source)
     set_tests_properties(train_sumo_needs_source PROPERTIES WILL_FAIL TRUE)
   endif()
-  add_test(NAME train_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh $<TARGET_FILE:hlmpc-train> ${train_dir}/resume)
+  add_test(NAME train_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
+           $<TARGET_FILE:hlmpc-train> ${train_dir}/resume "8\\|10" resume
+           --method mpc-crl --seed 7 --updates 6,3,3 --checkpoint-every 2 --threads 2)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
   if(HLMPC_PLOT_PYTHON AND NOT matplotlib_missing)

@@ -1,24 +1,31 @@
 #!/usr/bin/env bash
-# A training run killed with SIGKILL mid-way and resumed with --resume ends with a final policy
-# byte-identical to an uninterrupted run with the same seed.
-# Usage: resume_test.sh HLMPC_TRAIN WORK_DIR
+# A training run killed with SIGKILL mid-way and resumed ends with a final policy byte-identical
+# to an uninterrupted run with the same arguments, and with a complete training log.
+# Usage: resume_test.sh HLMPC_TRAIN WORK_DIR KILL_AT HOW ARGS...
+#   KILL_AT  regular expression of the checkpoint's updates_done at which to kill, e.g. '8\|10'
+#   HOW      "resume": continue with --resume DIR (a numerical run);
+#            "rerun": run the same command again (a SUMO fine-tuning run continues by itself)
+#   ARGS     the training arguments, without --out
 set -euo pipefail
 train=$1
 work=$2
+kill_at=$3
+how=$4
+shift 4
+args=("$@")
 rm -rf "$work"
 mkdir -p "$work"
-args=(--method mpc-crl --seed 7 --updates 6,3,3 --checkpoint-every 2 --threads 2)
 
 "$train" "${args[@]}" --out "$work/full" > "$work/full.log" 2>&1
 
 "$train" "${args[@]}" --out "$work/killed" > "$work/killed.log" 2>&1 &
 pid=$!
-# Wait for a checkpoint past the first curriculum switch, then kill without warning.
-for _ in $(seq 1 600); do
-  if [[ -f "$work/killed/checkpoint.json" ]] && grep -q '"updates_done":\(8\|10\)' "$work/killed/checkpoint.json"; then
+for _ in $(seq 1 1500); do
+  if [[ -f "$work/killed/checkpoint.json" ]] &&
+     grep -q "\"updates_done\":\\($kill_at\\)[,}]" "$work/killed/checkpoint.json"; then
     break
   fi
-  sleep 0.05
+  sleep 0.02
 done
 kill -9 "$pid" 2> /dev/null || true
 wait "$pid" 2> /dev/null || true
@@ -26,10 +33,14 @@ if [[ -f "$work/killed/policy.json" ]]; then
   echo "the run finished before it could be killed; the test proves nothing" >&2
   exit 1
 fi
-done_at=$(grep -o '"updates_done":[0-9]*' "$work/killed/checkpoint.json")
-echo "killed after checkpoint $done_at"
+echo "killed after checkpoint $(grep -o '"updates_done":[0-9]*' "$work/killed/checkpoint.json")"
 
-"$train" "${args[@]}" --resume "$work/killed" > "$work/resumed.log" 2>&1
+if [[ $how == resume ]]; then
+  "$train" "${args[@]}" --resume "$work/killed" > "$work/resumed.log" 2>&1
+else
+  "$train" "${args[@]}" --out "$work/killed" > "$work/resumed.log" 2>&1
+fi
+grep -q "resuming" "$work/resumed.log"
 cmp "$work/full/policy.json" "$work/killed/policy.json"
 # The training log is complete: one row per update, the same updates as the full run.
 diff <(cut -d, -f1-6 "$work/full/training.csv") <(cut -d, -f1-6 "$work/killed/training.csv")
