@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -30,6 +31,7 @@ class SumoSession {
 
   /// The network for `settings`, built on first use (once per process and settings).
   const SumoNetwork& network(const SumoNetworkSettings& settings) {
+    const std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& n : networks_) {
       if (n->settings() == settings) return *n;
     }
@@ -40,6 +42,7 @@ class SumoSession {
 
   /// A scratch directory of this process, removed at exit (HLMPC_SUMO_KEEP=1 keeps it).
   const std::filesystem::path& directory() {
+    const std::lock_guard<std::mutex> lock(directory_mutex_);
     if (directory_.empty()) {
       std::string pattern = (std::filesystem::temp_directory_path() / "hlmpc-sumo-XXXXXX").string();
       if (::mkdtemp(pattern.data()) == nullptr) {
@@ -52,6 +55,7 @@ class SumoSession {
 
   /// Makes `owner` the simulation's owner; throws std::logic_error while another owns it.
   void acquire(const void* owner) {
+    const std::lock_guard<std::mutex> lock(mutex_);
     if (owner_ != nullptr && owner_ != owner) {
       throw std::logic_error(
           "libsumo runs one simulation per process, and another SUMO scenario is still running "
@@ -62,11 +66,15 @@ class SumoSession {
 
   /// Gives the simulation up (the next owner's load replaces it).
   void release(const void* owner) {
+    const std::lock_guard<std::mutex> lock(mutex_);
     if (owner_ == owner) owner_ = nullptr;
   }
 
   /// Whether `owner` owns the simulation.
-  bool owns(const void* owner) const { return owner_ == owner; }
+  bool owns(const void* owner) const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return owner_ == owner;
+  }
 
  private:
   SumoSession() = default;
@@ -81,6 +89,10 @@ class SumoSession {
   std::vector<std::unique_ptr<SumoNetwork>> networks_;
   std::filesystem::path directory_;
   const void* owner_ = nullptr;
+  // Scenarios may be constructed from several threads (an evaluation with threads > 1): the
+  // session's state is guarded, and the second one to step gets the logic_error.
+  mutable std::mutex mutex_;
+  std::mutex directory_mutex_;
 };
 
 }  // namespace hlmpc::detail
