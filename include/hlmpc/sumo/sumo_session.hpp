@@ -70,12 +70,6 @@ class SumoSession {
     if (owner_ == owner) owner_ = nullptr;
   }
 
-  /// Whether `owner` owns the simulation.
-  bool owns(const void* owner) const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    return owner_ == owner;
-  }
-
  private:
   SumoSession() = default;
   ~SumoSession() {
