@@ -46,6 +46,10 @@ S make_solver(const hlmpc::MpcProblem<Car>& problem, bool rti = false) {
     hlmpc::StructuredSolverSettings s;
     s.real_time_iteration = rti;
     return S(problem, s);
+  } else if constexpr (std::is_same_v<S, hlmpc::ActiveSetSolver<Car>>) {
+    hlmpc::ActiveSetSolverSettings s;
+    s.real_time_iteration = rti;
+    return S(problem, s);
   } else {
     return S(problem);
   }
@@ -116,6 +120,14 @@ BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::StructuredSolver<Car>)
     ->Iterations(16);
 BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::StructuredSolver<Car>, true)
     ->Name("warm_closed_loop_rti<StructuredSolver>")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+BENCHMARK_TEMPLATE(cold, hlmpc::ActiveSetSolver<Car>)->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::ActiveSetSolver<Car>)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::ActiveSetSolver<Car>, true)
+    ->Name("warm_closed_loop_rti<ActiveSetSolver>")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(16);
 BENCHMARK_TEMPLATE(cold, hlmpc::NloptSolver<Car>)->Unit(benchmark::kMillisecond)->Iterations(8);

@@ -25,6 +25,13 @@ hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
     hlmpc::StructuredSolver<Car> solver(problem, s);
     return solver.solve(item.instance);
   }
+  if (solver_name == "active-set") {
+    hlmpc::ActiveSetSolverSettings s;
+    if (item.tolerance) s.tolerance = *item.tolerance;
+    if (item.max_iterations) s.max_iterations = *item.max_iterations;
+    hlmpc::ActiveSetSolver<Car> solver(problem, s);
+    return solver.solve(item.instance);
+  }
 #ifdef HLMPC_HAVE_IPOPT
   if (solver_name == "ipopt") {
     hlmpc::IpoptSolverSettings s;
@@ -50,8 +57,9 @@ int main(int argc, char** argv) {
   std::string solver_override;
   app.add_option("input", input, "JSON file with one instance or an array of them, or - for stdin")
       ->required();
-  app.add_option("--solver", solver_override,
-                 "solver for every instance: structured, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
+  app.add_option(
+      "--solver", solver_override,
+      "solver for every instance: structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
   CLI11_PARSE(app, argc, argv);
   try {
     nlohmann::json doc;

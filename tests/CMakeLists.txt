@@ -5,6 +5,7 @@ set(HLMPC_TEST_SOURCES
   models/models.test.cpp
   mpc/mpc.test.cpp
   solvers/solvers.test.cpp
+  solvers/active_set.test.cpp
   scenario/scenario.test.cpp
   scenario/centreline.test.cpp
   closed_loop/closed_loop.test.cpp
@@ -25,6 +26,8 @@ if(HLMPC_BUILD_EXAMPLES)
   add_test(NAME example_closed_loop COMMAND hlmpc-closed-loop)
   add_test(NAME solve_json_instance COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/instance.json)
   set_tests_properties(solve_json_instance PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
+  add_test(NAME solve_json_active_set COMMAND hlmpc-solve --solver active-set ${CMAKE_CURRENT_SOURCE_DIR}/data/instance.json)
+  set_tests_properties(solve_json_active_set PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
   add_test(NAME solve_json_bad_value COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_instance.json)
   set_tests_properties(solve_json_bad_value PROPERTIES WILL_FAIL TRUE)
   add_test(NAME solve_json_bad_value_message COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_instance.json)
@@ -148,6 +151,11 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_executable(hlmpc_allocation_tests test_main.cpp solvers/no_allocation.test.cpp)
   target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
   target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # GCC 12 pairs the replaced operator new with the free() inside the replaced delete when it
+  # inlines both, and warns of a mismatch that is not one.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(hlmpc_allocation_tests PRIVATE -Wno-mismatched-new-delete)
+  endif()
   doctest_discover_tests(hlmpc_allocation_tests TEST_PREFIX "allocation: ")
 endif()
 

@@ -34,5 +34,6 @@
 #include "hlmpc/scenario/lane_change_scenario.hpp"
 #include "hlmpc/scenario/reference_scenario.hpp"
 #include "hlmpc/scenario/scenario_concept.hpp"
+#include "hlmpc/solvers/active_set_solver.hpp"
 #include "hlmpc/solvers/nlopt_solver.hpp"
 #include "hlmpc/solvers/structured_solver.hpp"

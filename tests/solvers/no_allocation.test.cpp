@@ -11,7 +11,9 @@
 
 namespace {
 std::atomic<long> allocations{0};
-}
+// Escapes the sanity check's allocations, which the compiler may otherwise elide.
+std::vector<int>* volatile escaped = nullptr;
+}  // namespace
 
 void* operator new(std::size_t size) {
   allocations.fetch_add(1, std::memory_order_relaxed);
@@ -27,15 +29,18 @@ void operator delete(void* p, std::size_t) noexcept {
 
 TEST_CASE("the allocation counter sees allocations") {
   const long before = allocations.load();
-  auto* p = new std::vector<int>(10);
-  delete p;
-  CHECK(allocations.load() - before >= 2);
+  escaped = new std::vector<int>(10);
+  const long after = allocations.load();
+  delete escaped;
+  CHECK(after - before >= 2);
 }
 
-TEST_CASE("the structured solver's solve() does not allocate") {
+TEST_CASE_TEMPLATE("a warm solve() of the real-time solvers does not allocate", S,
+                   hlmpc::StructuredSolver<hlmpc_test::Car>,
+                   hlmpc::ActiveSetSolver<hlmpc_test::Car>) {
   using hlmpc_test::Car;
   const hlmpc::MpcProblem<Car> problem;
-  hlmpc::StructuredSolver<Car> solver(problem);
+  S solver(problem);
   std::mt19937_64 rng(3);
   auto in = hlmpc_test::random_instance(rng, problem.settings());
   const auto* r = &solver.solve(in);  // cold start, may allocate nothing either

@@ -59,9 +59,10 @@ inline nlopt::algorithm nlopt_algorithm_from_name(const std::string& given) {
   for (const auto& [n, a] : known) {
     if (name == n) return a;
   }
-  throw invalid_argument("solver = \"" + given +
-                         "\": unknown; expected structured, ipopt, or an NLopt algorithm: slsqp, "
-                         "mma, ccsaq, lbfgs, tnewton, tnewton_precond_restart, var1, var2");
+  throw invalid_argument(
+      "solver = \"" + given +
+      "\": unknown; expected structured, active-set, ipopt, or an NLopt algorithm: slsqp, "
+      "mma, ccsaq, lbfgs, tnewton, tnewton_precond_restart, var1, var2");
 }
 
 /// MPC solver built on NLopt: the inputs are the variables (single shooting, the states are a

@@ -1,0 +1,50 @@
+/// @file
+/// Settings of the active-set SQP solver, with defaults and units.
+#pragma once
+
+#include <cmath>
+#include <limits>
+
+#include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/solvers/structured_solver_settings.hpp"
+
+namespace hlmpc {
+
+/// Settings of the active-set SQP solver. Every field has a default and a unit.
+struct ActiveSetSolverSettings {
+  using Hessian = StructuredSolverSettings::Hessian;  ///< Hessian of each SQP step
+  /// Start point of a cold solve.
+  enum class ColdStart {
+    interior_point,  ///< the structured (interior-point) solver's solution, its active bounds
+                     ///< fixed: robust, and the same local optimum as the default solver
+    active_set       ///< zero inputs, every bound free (slower: the active set grows one bound
+                     ///< per recursion)
+  };
+  ColdStart cold_start = ColdStart::interior_point;  ///< start point of a cold solve
+  Hessian hessian = Hessian::exact;                  ///< Hessian of the SQP steps
+  double exact_hessian_below = 1.0;  ///< KKT residual below which the exact Hessian is used
+  int max_iterations = 100;          ///< SQP iteration cap (each one linearises the dynamics once)
+  double tolerance = 1e-6;           ///< KKT residual for convergence (the structured solver's)
+  double deadline = std::numeric_limits<double>::infinity();  ///< wall-clock limit per solve [s]
+  bool real_time_iteration = false;  ///< one SQP step per solve, its QP solved exactly (SQP-RTI)
+  int max_qp_iterations = 250;       ///< active-set changes per QP before it is cut short
+  /// Stiffness of the augmented-Lagrangian term that holds a road bound the QP finds active,
+  /// relative to the largest stage Hessian entry.
+  double road_stiffness = 1e4;
+  int max_line_search = 30;  ///< backtracking steps on the exact-penalty merit
+
+  /// Throws hlmpc::invalid_argument naming the first bad field.
+  void validate() const {
+    detail::require_stopping_criteria(max_iterations, tolerance, deadline);
+    detail::require(max_qp_iterations >= 1, "max_qp_iterations", max_qp_iterations,
+                    "must be at least 1");
+    detail::require(std::isfinite(road_stiffness) && road_stiffness > 0, "road_stiffness",
+                    road_stiffness, "must be positive");
+    detail::require(max_line_search >= 0, "max_line_search", max_line_search,
+                    "must be non-negative");
+    detail::require(!std::isnan(exact_hessian_below), "exact_hessian_below", exact_hessian_below,
+                    "must not be NaN");
+  }
+};
+
+}  // namespace hlmpc

@@ -1,0 +1,252 @@
+#include <doctest/doctest.h>
+
+#include "../mpc_fixtures.hpp"
+
+using hlmpc_test::Car;
+
+namespace {
+
+using ColdStart = hlmpc::ActiveSetSolverSettings::ColdStart;
+
+hlmpc::ActiveSetSolverSettings cold_start(ColdStart c) {
+  hlmpc::ActiveSetSolverSettings s;
+  s.cold_start = c;
+  return s;
+}
+
+// One receding-horizon step: apply the first input, advance time and the goal.
+template <class R>
+void advance(const hlmpc::MpcProblem<Car>& problem, const R& r, hlmpc::MpcInstance<Car>& in) {
+  in.u_prev = r.u.col(0);
+  in.x0 = problem.model().step(hlmpc::State<Car>(in.x0), hlmpc::Input<Car>(r.u.col(0)), 0.1);
+  in.t += 0.1;
+  in.x_goal(0) += 0.1 * in.x_goal(3);
+}
+
+bool within_bounds(const hlmpc::MpcProblem<Car>& problem, const hlmpc::InputTrajectory<Car>& u) {
+  const auto& s = problem.settings();
+  for (int k = 0; k < u.cols(); ++k) {
+    if ((u.col(k).array() < s.input_lower.array()).any()) return false;
+    if ((u.col(k).array() > s.input_upper.array()).any()) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("the active-set solver satisfies the Solver concept") {
+  static_assert(hlmpc::Solver<hlmpc::ActiveSetSolver<Car>>);
+  static_assert(hlmpc::Solver<hlmpc::ActiveSetSolver<hlmpc::KinematicBicycle>>);
+}
+
+TEST_CASE("active-set solver: converged, first-order optimal, inputs exactly within bounds") {
+  const hlmpc::MpcProblem<Car> problem;
+  for (const ColdStart c : {ColdStart::interior_point, ColdStart::active_set}) {
+    CAPTURE(static_cast<int>(c));
+    hlmpc::ActiveSetSolver<Car> solver(problem, cold_start(c));
+    std::mt19937_64 rng(11);
+    int converged = 0, at_bound = 0;
+    for (int i = 0; i < 6; ++i) {
+      const auto in = hlmpc_test::random_instance(rng, problem.settings());
+      const auto& r = solver.solve(in);
+      REQUIRE(r.usable());
+      CHECK(within_bounds(problem, r.u));
+      if (r.status != hlmpc::Status::converged) continue;
+      ++converged;
+      CHECK(r.kkt_residual <= 1e-6);
+      CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);
+      CHECK(r.cost == doctest::Approx(problem.cost(in, r.x, r.u)).epsilon(1e-12));
+      const auto& s = problem.settings();
+      for (int k = 0; k < problem.horizon(); ++k) {
+        at_bound += (r.u.col(k).array() == s.input_lower.array()).count() +
+                    (r.u.col(k).array() == s.input_upper.array()).count();
+      }
+    }
+    CHECK(converged >= 5);
+    // The optima are bang-bang: an active-set solution sits exactly on its bounds.
+    CHECK(at_bound > 0);
+  }
+}
+
+TEST_CASE("active-set and interior-point solvers reach the same optimal cost") {
+  // From the interior-point solution the active-set solver only polishes (the same local
+  // minimum); from zero inputs it may end in a neighbouring minimum of this non-convex problem,
+  // which lies within about 1e-3 in relative cost on these instances.
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::StructuredSolver<Car> ip(problem);
+  hlmpc::ActiveSetSolver<Car> seeded(problem, cold_start(ColdStart::interior_point));
+  hlmpc::ActiveSetSolver<Car> from_zero(problem, cold_start(ColdStart::active_set));
+  std::mt19937_64 rng(21);
+  int compared = 0, seeded_converged = 0, zero_compared = 0;
+  for (int i = 0; i < 8; ++i) {
+    const auto in = hlmpc_test::random_instance(rng, problem.settings());
+    const auto& a = ip.solve(in);
+    const auto& b = seeded.solve(in);
+    const auto& c = from_zero.solve(in);
+    seeded_converged += b.status == hlmpc::Status::converged;
+    if (a.status == hlmpc::Status::converged && b.status == hlmpc::Status::converged) {
+      ++compared;
+      CHECK(std::abs(b.cost - a.cost) / a.cost < 1e-4);
+      CHECK(b.cost <= a.cost * (1 + 1e-9));  // exactly on the bounds: never worse
+    }
+    if (a.status == hlmpc::Status::converged && c.status == hlmpc::Status::converged) {
+      ++zero_compared;
+      CHECK(std::abs(c.cost - a.cost) / a.cost < 5e-3);
+    }
+  }
+  // Seeded, it converges even where the interior point stops at its cap (2 of these 8).
+  CHECK(seeded_converged == 8);
+  CHECK(compared >= 5);
+  CHECK(zero_compared >= 3);
+}
+
+TEST_CASE("active-set warm starts: few iterations, and the RTI stays close to the converged loop") {
+  const hlmpc::MpcProblem<Car> problem;
+  double converged_cost = 0, rti_cost = 0;
+  long warm_iterations = 0, steps = 0;
+  for (int seed = 0; seed < 2; ++seed) {
+    for (const bool rti : {false, true}) {
+      hlmpc::ActiveSetSolver<Car> solver(problem);
+      std::mt19937_64 rng(static_cast<unsigned>(seed));
+      auto in = hlmpc_test::random_instance(rng, problem.settings());
+      const auto* r = &solver.solve(in);
+      REQUIRE(r->status == hlmpc::Status::converged);
+      auto s = solver.settings();
+      s.real_time_iteration = rti;
+      solver.set_settings(s);
+      double executed = 0;
+      for (int step = 0; step < 60; ++step) {
+        executed += problem.state_cost(in, 0, in.x0) +
+                    problem.input_cost(hlmpc::Input<Car>(r->u.col(0)), in.u_prev);
+        advance(problem, *r, in);
+        r = &solver.solve(in, hlmpc::WarmStart::shifted);
+        REQUIRE(r->usable());
+        CHECK(within_bounds(problem, r->u));
+        if (rti) {
+          CHECK(r->iterations <= 1);
+        } else {
+          CHECK(r->status == hlmpc::Status::converged);
+          warm_iterations += r->iterations;
+          ++steps;
+        }
+      }
+      (rti ? rti_cost : converged_cost) += executed;
+    }
+  }
+  // A cold solve of these instances takes tens of iterations (the interior point's included).
+  CHECK(static_cast<double>(warm_iterations) / static_cast<double>(steps) < 8.0);
+  CHECK(std::abs(rti_cost - converged_cost) / converged_cost < 1e-2);
+}
+
+TEST_CASE("active-set solver: an initial state outside the road stays solvable") {
+  const hlmpc::MpcProblem<Car> problem;
+  for (const ColdStart c : {ColdStart::interior_point, ColdStart::active_set}) {
+    CAPTURE(static_cast<int>(c));
+    hlmpc::ActiveSetSolver<Car> solver(problem, cold_start(c));
+    hlmpc::MpcInstance<Car> in;
+    in.x0 << 30, -5.0, 0, 5, 0, 0;  // 1 m below p_y,min = -4
+    in.x_goal << 50, 2.5, 0, 2, 0, 0;
+    Eigen::VectorXd z(13);
+    z << 45, 0.0, 0.1, 6, 0, 0, 1, 1, 1, 1, 1, 1, 2;
+    in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+    const auto& r = solver.solve(in);
+    REQUIRE(r.usable());
+    CHECK(r.status == hlmpc::Status::converged);
+    CHECK(r.constraint_violation == doctest::Approx(1.0));
+    CHECK(r.x(1, 20) >= problem.settings().lateral_min - 1e-6);
+    CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);
+  }
+}
+
+TEST_CASE("active-set solver holds a road bound that the optimum touches") {
+  // The goal and the reference lie beyond the upper road bound: the optimum drives along it.
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::MpcInstance<Car> in;
+  in.x0 << 30, 2.0, 0, 6, 0, 0;
+  in.x_goal << 70, 6.0, 0, 6, 0, 0;
+  Eigen::VectorXd z(13);
+  z << 60, 6.0, 0, 6, 0, 0, 1, 10, 1, 1, 1, 1, 2;
+  in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+  hlmpc::StructuredSolver<Car> ip(problem);
+  const double ip_cost = ip.solve(in).cost;
+  for (const ColdStart c : {ColdStart::interior_point, ColdStart::active_set}) {
+    CAPTURE(static_cast<int>(c));
+    hlmpc::ActiveSetSolver<Car> solver(problem, cold_start(c));
+    const auto& r = solver.solve(in);
+    REQUIRE(r.status == hlmpc::Status::converged);
+    CHECK(r.constraint_violation < 1e-6);
+    int on_bound = 0;
+    for (int k = 1; k <= problem.horizon(); ++k) {
+      on_bound += std::abs(r.x(1, k) - problem.settings().lateral_max) < 1e-6;
+    }
+    CHECK(on_bound >= 10);
+    // Seeded: the interior point's minimum; from zero inputs: a neighbouring one.
+    CHECK(std::abs(r.cost - ip_cost) / ip_cost < (c == ColdStart::interior_point ? 1e-4 : 5e-3));
+  }
+}
+
+TEST_CASE("active-set solver: clamped negative weights, SE3 layout, cap and deadline") {
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::MpcInstance<Car> in;
+  in.x0 << 30, -2.5, 0, 5, 0, 0;
+  in.x_goal << 50, 2.5, 0, 2, 0, 0;
+  Eigen::VectorXd z(13);
+  z << 45, 0.0, 0.1, 6, 0, 0, 1, -3, 1, -1, 1, 1, 2;
+  in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+  const double negative = solver.solve(in).cost;
+  z(7) = 0;
+  z(9) = 0;
+  in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+  CHECK(solver.solve(in).cost == doctest::Approx(negative).epsilon(1e-9));
+
+  in.tracking =
+      hlmpc::Se3Layout::tracking<Car>(Eigen::Vector4d(45, 0.0, 0.1, 2.0), problem.settings());
+  const auto& se3 = solver.solve(in);
+  CHECK(se3.status == hlmpc::Status::converged);
+  CHECK(hlmpc_test::projected_gradient(problem, in, se3.u) < 1e-6);
+
+  auto capped = cold_start(ColdStart::active_set);
+  capped.max_iterations = 1;
+  solver.set_settings(capped);
+  const auto& c = solver.solve(in);
+  CHECK(c.status == hlmpc::Status::max_iterations);
+  CHECK(c.iterations == 1);
+  CHECK(c.usable());
+  capped.deadline = 0.0;
+  capped.max_iterations = 100;
+  solver.set_settings(capped);
+  const auto& d = solver.solve(in);
+  CHECK(d.status == hlmpc::Status::deadline);
+  CHECK(d.usable());
+}
+
+TEST_CASE("active-set settings are validated") {
+  hlmpc::ActiveSetSolverSettings s;
+  s.max_qp_iterations = 0;
+  CHECK_THROWS_AS(s.validate(), hlmpc::invalid_argument);
+  s = {};
+  s.road_stiffness = -1;
+  CHECK_THROWS_AS(s.validate(), hlmpc::invalid_argument);
+  s = {};
+  s.tolerance = 0;
+  const hlmpc::MpcProblem<Car> problem;
+  CHECK_THROWS_AS(hlmpc::ActiveSetSolver<Car>(problem, s), hlmpc::invalid_argument);
+}
+
+TEST_CASE("active-set solver: the kinematic model and a broken model") {
+  const hlmpc::MpcProblem<hlmpc::KinematicBicycle> problem;
+  hlmpc::ActiveSetSolver<hlmpc::KinematicBicycle> solver(problem);
+  hlmpc::MpcInstance<hlmpc::KinematicBicycle> in;
+  in.x0 << 30, -2.5, 0.05, 5;
+  in.x_goal << 60, -1.5, 0, 6;
+  const auto& r = solver.solve(in);
+  CHECK(r.status == hlmpc::Status::converged);
+  CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);
+
+  hlmpc::MpcInstance<Car> bad;
+  bad.x0 << 30, -2.5, 0, 5, 0, 0;
+  bad.x0(3) = NAN;
+  hlmpc::ActiveSetSolver<Car> car(hlmpc::MpcProblem<Car>{});
+  CHECK_THROWS_AS(car.solve(bad), hlmpc::invalid_argument);
+}
