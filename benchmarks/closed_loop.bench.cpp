@@ -1,5 +1,6 @@
 // Closed-loop throughput: one episode, and the 100-trial MPC-HE evaluation of the scenario issue
-// (curriculum 3) on 1 and 2 threads. Counters: episodes per second, steps per second.
+// (curriculum 3) on 1 and 2 threads, with the structured (interior-point) and the active-set
+// solver. Counters: success rate, steps per second.
 #include <benchmark/benchmark.h>
 
 #include "hlmpc/hlmpc.hpp"
@@ -8,16 +9,16 @@ namespace {
 
 using Car = hlmpc::DynamicBicycle;
 
-template <class Sc>
-hlmpc::StructuredSolver<Car> solver_for(const typename Sc::Settings& s) {
-  return hlmpc::StructuredSolver<Car>(
-      hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(s)));
+template <class Sc, class S>
+S solver_for(const typename Sc::Settings& s) {
+  return S(hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(s)));
 }
 
+template <class S>
 void episode(benchmark::State& state) {
   const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
-  auto solver = solver_for<hlmpc::LaneChangeScenario>(settings);
-  hlmpc::MpcController<hlmpc::StructuredSolver<Car>> controller(solver);
+  auto solver = solver_for<hlmpc::LaneChangeScenario, S>(settings);
+  hlmpc::MpcController<S> controller(solver);
   long steps = 0;
   std::uint64_t trial = 0;
   for (auto _ : state) {
@@ -30,10 +31,10 @@ void episode(benchmark::State& state) {
   state.counters["steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
 }
 
-template <class Sc>
+template <class Sc, class S>
 void evaluation(benchmark::State& state) {
   const auto settings = Sc::Settings::curriculum(3);
-  const auto solver = solver_for<Sc>(settings);
+  const auto solver = solver_for<Sc, S>(settings);
   hlmpc::EvaluationOptions o;
   o.trials = 100;
   o.seed = 1;
@@ -51,14 +52,24 @@ void evaluation(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(episode)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_TEMPLATE(evaluation, hlmpc::LaneChangeScenario)
+using Structured = hlmpc::StructuredSolver<Car>;
+using ActiveSet = hlmpc::ActiveSetSolver<Car>;
+
+BENCHMARK_TEMPLATE(episode, Structured)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_TEMPLATE(episode, ActiveSet)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_TEMPLATE(evaluation, hlmpc::LaneChangeScenario, Structured)
     ->Arg(1)
     ->Arg(2)
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
-BENCHMARK_TEMPLATE(evaluation, hlmpc::ReferenceScenario)
+BENCHMARK_TEMPLATE(evaluation, hlmpc::LaneChangeScenario, ActiveSet)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(evaluation, hlmpc::ReferenceScenario, Structured)
     ->Arg(2)
     ->Iterations(1)
     ->Unit(benchmark::kSecond)

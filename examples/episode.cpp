@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
   int trial = 0;
   std::string out;
   add_common_options(app, o);
+  add_solver_option(app, o);
   app.add_option("--seed", seed, "evaluation seed (as in hlmpc-eval)")->capture_default_str();
   app.add_option("--trial", trial, "trial index of that evaluation")
       ->check(CLI::NonNegativeNumber)
@@ -85,21 +86,19 @@ int main(int argc, char** argv) {
     return with_scenario(o, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
       const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
-      hlmpc::StructuredSolverSettings ss;
-      ss.max_iterations = o.max_iterations;
-      Solver solver(problem, ss);
-      hlmpc::MpcController<Solver> controller(solver);
       Sc scenario(settings, hlmpc::trial_seed(seed, trial));
       Eigen::VectorXd z;
       hlmpc::EpisodeOptions eo;
       eo.record = true;
-      const hlmpc::Episode<Car> ep =
-          with_decision_source(o, problem.settings(), [&](const auto& d) {
-            using Layout = typename std::decay_t<decltype(d)>::Layout;
-            z = d.decide(hlmpc::observe(scenario, scenario.ego_start()));
-            const auto tracking = Layout::template tracking<Car>(z, problem.settings());
-            return hlmpc::run_episode(scenario, controller, tracking, eo);
-          });
+      const hlmpc::Episode<Car> ep = with_solver(o, problem, [&](auto& solver) {
+        hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
+        return with_decision_source(o, problem.settings(), [&](const auto& d) {
+          using Layout = typename std::decay_t<decltype(d)>::Layout;
+          z = d.decide(hlmpc::observe(scenario, scenario.ego_start()));
+          const auto tracking = Layout::template tracking<Car>(z, problem.settings());
+          return hlmpc::run_episode(scenario, controller, tracking, eo);
+        });
+      });
 
       const std::filesystem::path dir(out);
       const Tables t = tables(ep);
@@ -110,6 +109,7 @@ int main(int argc, char** argv) {
       scene["method"] = display_name(o.method);
       scene["scenario"] = o.scenario;
       scene["sim"] = o.sim;
+      scene["solver"] = o.solver;
       if (o.sim == "sumo") scene["road"] = o.road;
       if constexpr (requires { scenario.shift(); }) {
         // The road's centreline (from the world origin along +x; a ring turns left), and where

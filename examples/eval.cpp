@@ -30,6 +30,7 @@ nlohmann::json summary(const EvalOptions& o, const hlmpc::Evaluation& ev) {
   j["method"] = display_name(o.common.method);
   j["scenario"] = o.common.scenario;
   j["sim"] = o.common.sim;
+  j["solver"] = o.common.solver;
   if (o.common.sim == "sumo") j["road"] = o.common.road;
   j["curriculum"] = o.common.curriculum;
   j["trials"] = ev.trials.size();
@@ -96,6 +97,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Evaluate a method over seeded closed-loop lane-change trials."};
   EvalOptions o;
   add_common_options(app, o.common);
+  add_solver_option(app, o.common);
   app.add_option("--trials", o.trials, "number of trials")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
@@ -112,19 +114,17 @@ int main(int argc, char** argv) {
     return with_scenario(o.common, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
       const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
-      hlmpc::StructuredSolverSettings ss;
-      ss.max_iterations = o.common.max_iterations;
-      const Solver solver(problem, ss);
       hlmpc::EvaluationOptions eo;
       eo.trials = o.trials;
       eo.seed = o.seed;
       eo.threads = threads_for(o.common.sim, o.threads);
       ProgressLine progress("trials", "trials");
       eo.progress = [&](int done, int total) { progress.update(done, total); };
-      const hlmpc::Evaluation ev =
-          with_decision_source(o.common, problem.settings(), [&](const auto& decisions) {
-            return hlmpc::evaluate<Sc>(settings, solver, decisions, eo);
-          });
+      const hlmpc::Evaluation ev = with_solver(o.common, problem, [&](const auto& solver) {
+        return with_decision_source(o.common, problem.settings(), [&](const auto& decisions) {
+          return hlmpc::evaluate<Sc>(settings, solver, decisions, eo);
+        });
+      });
       print_table(o, ev);
       if (!o.json_path.empty()) {
         hlmpc::write_file_atomically(o.json_path, summary(o, ev).dump(2) + "\n");

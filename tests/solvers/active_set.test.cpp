@@ -250,3 +250,40 @@ TEST_CASE("active-set solver: the kinematic model and a broken model") {
   hlmpc::ActiveSetSolver<Car> car(hlmpc::MpcProblem<Car>{});
   CHECK_THROWS_AS(car.solve(bad), hlmpc::invalid_argument);
 }
+
+TEST_CASE("active-set solver: a warm start from an unrelated plan still reaches the optimum") {
+  // The previous plan of another instance is a poor start; a warm solve that does not converge
+  // within cold_restart_after iterations restarts once from the interior-point cold start.
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::StructuredSolver<Car> ip(problem);
+  std::mt19937_64 rng(8);
+  int compared = 0, converged = 0;
+  for (int i = 0; i < 4; ++i) {
+    const auto first = hlmpc_test::random_instance(rng, problem.settings(), 30.0);
+    auto second = hlmpc_test::random_instance(rng, problem.settings(), 30.0);
+    second.x0(3) = 12.0;  // much faster than any plan of the first instance expects
+    hlmpc::ActiveSetSolverSettings s;
+    s.cold_restart_after = 3;
+    hlmpc::ActiveSetSolver<Car> solver(problem, s);
+    REQUIRE(solver.solve(first).usable());
+    const auto& r = solver.solve(second, hlmpc::WarmStart::previous);
+    REQUIRE(r.usable());
+    CHECK(within_bounds(problem, r.u));
+    CHECK(r.status == hlmpc::Status::converged);
+    converged += r.status == hlmpc::Status::converged;
+    // The finite-difference check does not apply where a stage sits on a road bound (a kink).
+    const auto& set = problem.settings();
+    bool on_road_bound = false;
+    for (int k = 1; k <= problem.horizon(); ++k) {
+      on_road_bound = on_road_bound || std::abs(r.x(1, k) - set.lateral_max) < 1e-6 ||
+                      std::abs(r.x(1, k) - set.lateral_min) < 1e-6;
+    }
+    if (!on_road_bound) CHECK(hlmpc_test::projected_gradient(problem, second, r.u) < 1e-6);
+    const auto& a = ip.solve(second);
+    if (a.status != hlmpc::Status::converged) continue;
+    ++compared;
+    CHECK(std::abs(r.cost - a.cost) / a.cost < 1e-4);
+  }
+  CHECK(converged == 4);
+  CHECK(compared >= 2);
+}

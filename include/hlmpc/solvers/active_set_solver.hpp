@@ -90,6 +90,7 @@ class ActiveSetSolver {
     in_ = &instance;
     result_.message.clear();
     recursions_ = 0;
+    cold_iterations_ = 0;
     try {
       initialise(start);
       iterate(t0);
@@ -187,14 +188,16 @@ class ActiveSetSolver {
   void initialise(WarmStart start) {
     const int n = horizon();
     const bool warm = has_solution_ && start != WarmStart::cold;
-    cold_iterations_ = 0;
+    warm_started_ = warm;
     bool seeded = false;
+    seeded_ = false;
     if (!warm && settings_.cold_start == Settings::ColdStart::interior_point) {
       const SolveResult<M>& r = cold_solver_.solve(*in_);
-      cold_iterations_ = r.iterations;
+      cold_iterations_ += r.iterations;
       if (r.usable()) {
         for (int k = 0; k < n; ++k) stages_[k].u = r.u.col(k);
         seeded = true;
+        seeded_ = true;
       }
     }
     if (warm && start == WarmStart::shifted) {
@@ -255,9 +258,29 @@ class ActiveSetSolver {
   void iterate(Clock::time_point t0) {
     const int cap = settings_.real_time_iteration ? 1 : settings_.max_iterations;
     regularisation_ = 0.0;
-    result_.iterations = cold_iterations_;
     result_.status = Status::max_iterations;
-    for (int it = 0;; ++it) {
+    result_.iterations = cold_iterations_;
+    int sqp = 0;
+    bool restarted = false;
+    // A warm start that stalls, or has not converged after cold_restart_after iterations, is
+    // abandoned once for the interior-point cold start: the shifted active set can be far from
+    // the new one after a sharp manoeuvre, and the primal method then changes it one bound per
+    // recursion.
+    const auto may_restart = [&](int since_start, bool stalled) {
+      return warm_started_ && !restarted && !settings_.real_time_iteration &&
+             settings_.cold_start == Settings::ColdStart::interior_point &&
+             settings_.cold_restart_after > 0 &&
+             (stalled || since_start >= settings_.cold_restart_after);
+    };
+    const auto restart = [&] {
+      restarted = true;
+      regularisation_ = 0.0;
+      result_.status = Status::max_iterations;
+      result_.message.clear();
+      initialise(WarmStart::cold);
+      result_.iterations = cold_iterations_ + sqp;
+    };
+    for (int since_start = 0;; ++since_start) {
       if (!linearise()) return;
       cost_derivatives();
       kkt_ = kkt_residual();
@@ -265,7 +288,7 @@ class ActiveSetSolver {
         result_.status = Status::converged;
         return;
       }
-      if (it >= cap) {
+      if (sqp >= cap) {
         result_.status = Status::max_iterations;
         result_.message = "iteration cap reached";
         return;
@@ -275,8 +298,28 @@ class ActiveSetSolver {
         result_.message = "deadline reached";
         return;
       }
-      if (!sqp_step()) return;
-      result_.iterations = cold_iterations_ + it + 1;
+      if (may_restart(since_start, false)) {
+        restart();
+        since_start = -1;
+        continue;
+      }
+      if (!sqp_step()) {
+        if (may_restart(since_start, true)) {
+          restart();
+          since_start = -1;
+          continue;
+        }
+        // Seeded by the interior point and then failed: its solution is still a good answer.
+        if (result_.status == Status::failed && seeded_) adopt_interior_point();
+        return;
+      }
+      if (recursions_ >= settings_.max_recursions) {
+        result_.status = Status::max_iterations;
+        result_.message = "Riccati recursion budget reached";
+        return;
+      }
+      ++sqp;
+      result_.iterations = cold_iterations_ + sqp;
     }
   }
 
@@ -866,6 +909,28 @@ class ActiveSetSolver {
     }
   }
 
+  // Replaces the iterate by the interior point's solution of this solve (after an active-set step
+  // failed numerically), with its status and residual.
+  void adopt_interior_point() {
+    const SolveResult<M>& r = cold_solver_.result();
+    const int n = horizon();
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      s.u = r.u.col(k);
+      s.x = r.x.col(k);
+      for (int i = 0; i < nu; ++i) {
+        s.bound[i] = s.u(i) == ms().input_lower(i)   ? Bound::lower
+                     : s.u(i) == ms().input_upper(i) ? Bound::upper
+                                                     : Bound::free;
+      }
+    }
+    stages_[n].x = r.x.col(n);
+    kkt_ = r.kkt_residual;
+    result_.status = r.status == Status::converged ? Status::converged : Status::max_iterations;
+    result_.message = "an active-set step failed (" + result_.message +
+                      "); this is the interior point's solution";
+  }
+
   void fail(std::string why) {
     result_.status = Status::failed;
     result_.message = std::move(why);
@@ -893,7 +958,9 @@ class ActiveSetSolver {
   MpcProblem<M> problem_;
   Settings settings_;
   StructuredSolver<M> cold_solver_;  // the interior-point cold start
-  int cold_iterations_ = 0;
+  int cold_iterations_ = 0;          // the interior point's, in this solve
+  bool warm_started_ = false;
+  bool seeded_ = false;  // this solve started from the interior point's solution
   std::vector<Stage> stages_;
   SolveResult<M> result_;
   const MpcInstance<M>* in_ = nullptr;

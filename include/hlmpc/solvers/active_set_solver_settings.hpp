@@ -21,7 +21,13 @@ struct ActiveSetSolverSettings {
                      ///< per recursion)
   };
   ColdStart cold_start = ColdStart::interior_point;  ///< start point of a cold solve
-  Hessian hessian = Hessian::exact;                  ///< Hessian of the SQP steps
+  /// SQP iterations after which a warm solve that has not converged (or one that stalls) restarts
+  /// once from the interior-point cold start; 0: never. Not in real-time-iteration mode.
+  int cold_restart_after = 30;
+  /// Riccati recursions per solve after which it stops with status max_iterations: a bound on
+  /// the work of the rare solves whose active set keeps changing.
+  int max_recursions = 3000;
+  Hessian hessian = Hessian::exact;  ///< Hessian of the SQP steps
   double exact_hessian_below = 1.0;  ///< KKT residual below which the exact Hessian is used
   int max_iterations = 100;          ///< SQP iteration cap (each one linearises the dynamics once)
   double tolerance = 1e-6;           ///< KKT residual for convergence (the structured solver's)
@@ -36,6 +42,9 @@ struct ActiveSetSolverSettings {
   /// Throws hlmpc::invalid_argument naming the first bad field.
   void validate() const {
     detail::require_stopping_criteria(max_iterations, tolerance, deadline);
+    detail::require(cold_restart_after >= 0, "cold_restart_after", cold_restart_after,
+                    "must be non-negative");
+    detail::require(max_recursions >= 1, "max_recursions", max_recursions, "must be at least 1");
     detail::require(max_qp_iterations >= 1, "max_qp_iterations", max_qp_iterations,
                     "must be at least 1");
     detail::require(std::isfinite(road_stiffness) && road_stiffness > 0, "road_stiffness",
