@@ -38,6 +38,11 @@ if(HLMPC_BUILD_EXAMPLES)
   add_test(NAME eval_short COMMAND hlmpc-eval --method mpc-he --trials 4 --threads 2 --seed 3
                                    --json ${CMAKE_CURRENT_BINARY_DIR}/eval_short.json)
   set_tests_properties(eval_short PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE +4 ")
+  add_test(NAME eval_active_set COMMAND hlmpc-eval --method mpc-he --trials 4 --threads 2 --seed 3
+                                       --solver active-set --json ${CMAKE_CURRENT_BINARY_DIR}/eval_as.json)
+  set_tests_properties(eval_active_set PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE +4 ")
+  add_test(NAME eval_bad_solver COMMAND hlmpc-eval --method mpc-he --trials 2 --solver simplex)
+  set_tests_properties(eval_bad_solver PROPERTIES WILL_FAIL TRUE)
   add_test(NAME eval_reference_scenario COMMAND hlmpc-eval --method mpc-he --trials 2 --scenario reference --curriculum 1)
   set_tests_properties(eval_reference_scenario PROPERTIES PASS_REGULAR_EXPRESSION "scenario reference, curriculum 1")
   add_test(NAME eval_needs_policy COMMAND hlmpc-eval --method mpc-crl --trials 2)
