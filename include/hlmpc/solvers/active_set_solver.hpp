@@ -18,6 +18,7 @@
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
 #include "hlmpc/solvers/active_set_solver_settings.hpp"
+#include "hlmpc/solvers/stage_terms.hpp"
 #include "hlmpc/solvers/structured_solver.hpp"
 
 namespace hlmpc {
@@ -91,22 +92,13 @@ class ActiveSetSolver {
     result_.message.clear();
     recursions_ = 0;
     cold_iterations_ = 0;
-    try {
-      initialise(start);
-      iterate(t0);
-    } catch (const invalid_argument&) {
-      throw;
-    } catch (const std::exception& e) {
-      fail(std::string("exception during the solve: ") + e.what());
-    }
-    try {
-      finish(t0);
-    } catch (const std::exception& e) {
-      fail(std::string("exception during the solve: ") + e.what());
-      result_.x.setConstant(NAN);
-      has_solution_ = false;
-      result_.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
-    }
+    detail::guarded_solve(
+        result_, t0, has_solution_,
+        [&] {
+          initialise(start);
+          iterate(t0);
+        },
+        [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
     return result_;
   }
 
@@ -140,8 +132,8 @@ class ActiveSetSolver {
     StateJacobian<M> a;
     InputJacobian<M> b;
     // Cost gradient and diagonal Hessian; u_{k-1} enters through the input-rate term.
-    Xv gx = Xv::Zero();
-    Uv gu = Uv::Zero(), gv = Uv::Zero();
+    Xv gx_cost = Xv::Zero();
+    Uv gu_cost = Uv::Zero(), gv_cost = Uv::Zero();
     Xv hxx = Xv::Zero();
     Uv hvv = Uv::Zero(), huu = Uv::Zero();
     // Costate of x_{k+1} and the dynamics' curvature weighted by it (exact Hessian).
@@ -341,30 +333,11 @@ class ActiveSetSolver {
     return true;
   }
 
-  // Cost gradient and (diagonal, exact) Hessian at every stage.
+  // Cost gradient and (diagonal, exact) Hessian at every stage, and the Hessian's scale.
   void cost_derivatives() {
-    const int n = horizon();
-    const auto& set = ms();
+    detail::stage_cost_derivatives(ms(), *in_, stages_);
     hessian_scale_ = 1.0;
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = stages_[k];
-      const Xv& w = s.tracking_weight;
-      s.gx = 2.0 * set.state_weight.cwiseProduct(s.x - in_->x_goal) +
-             2.0 * w.cwiseProduct(s.x - in_->tracking.reference);
-      s.hxx = 2.0 * (set.state_weight + w);
-      if (k < n) {
-        const Uv before = k == 0 ? in_->u_prev : stages_[k - 1].u;
-        const Uv rate = set.input_rate_weight.cwiseProduct(s.u - before);
-        s.gu = 2.0 * set.input_weight.cwiseProduct(s.u) + 2.0 * rate;
-        s.gv = -2.0 * rate;
-        s.hvv = 2.0 * set.input_rate_weight;
-        s.huu = 2.0 * (set.input_weight + set.input_rate_weight);
-      } else {
-        s.gu.setZero();
-        s.gv.setZero();
-        s.hvv.setZero();
-        s.huu.setZero();
-      }
+    for (const Stage& s : stages_) {
       hessian_scale_ = std::max({hessian_scale_, s.hxx.maxCoeff(), s.huu.maxCoeff()});
     }
   }
@@ -397,13 +370,13 @@ class ActiveSetSolver {
     const int n = horizon();
     double stationarity = 0, multipliers = 0;
     int count = 0;
-    Xv lam_x = stages_[n].gx;
+    Xv lam_x = stages_[n].gx_cost;
     lam_x(iy) += road_multiplier(stages_[n]);
     Uv lam_v = Uv::Zero();
     for (int k = n - 1; k >= 0; --k) {
       Stage& s = stages_[k];
       s.costate = lam_x;
-      const Uv g = s.gu + s.b.transpose() * lam_x + lam_v;
+      const Uv g = s.gu_cost + s.b.transpose() * lam_x + lam_v;
       for (int i = 0; i < nu; ++i) {
         if (s.u(i) <= ms().input_lower(i)) {
           stationarity = std::max(stationarity, -g(i));
@@ -418,38 +391,20 @@ class ActiveSetSolver {
       multipliers += lam_x.cwiseAbs().sum() + std::abs(road_multiplier(stages_[k + 1]));
       count += 2 * nu + nx + 4;
       if (k > 0) {
-        Xv gx = s.gx;
+        Xv gx = s.gx_cost;
         gx(iy) += road_multiplier(s);
         lam_x = gx + s.a.transpose() * lam_x;
-        lam_v = s.gv;
+        lam_v = s.gv_cost;
       }
     }
     kkt_scale_ = std::max(100.0, multipliers / std::max(count, 1)) / 100.0;
     return stationarity / kkt_scale_;
   }
 
-  // Curvature of the dynamics weighted by the costates (forward differences of the analytic
-  // Jacobians, as the structured solver's exact Hessian).
+  // Curvature of the dynamics weighted by the costates (as the structured solver's exact
+  // Hessian).
   void dynamics_curvature() {
-    const int n = horizon();
-    for (int k = 0; k < n; ++k) {
-      Stage& s = stages_[k];
-      const Eigen::Matrix<double, na, na> h =
-          weighted_dynamics_curvature(problem_.model(), s.x, s.u, ms().dt, s.costate, s.a, s.b);
-      if (k == 0) {
-        s.curv_xx.setZero();
-        s.curv_ux.setZero();
-      } else {
-        s.curv_xx = h.template topLeftCorner<nx, nx>();
-        s.curv_ux = h.template bottomLeftCorner<nu, nx>();
-      }
-      s.curv_uu = h.template bottomRightCorner<nu, nu>();
-      if (!s.curv_xx.allFinite() || !s.curv_ux.allFinite() || !s.curv_uu.allFinite()) {
-        s.curv_xx.setZero();
-        s.curv_ux.setZero();
-        s.curv_uu.setZero();
-      }
-    }
+    detail::stage_dynamics_curvature(problem_.model(), ms().dt, stages_);
   }
 
   double road_stiffness() const { return settings_.road_stiffness * hessian_scale_; }
@@ -461,7 +416,7 @@ class ActiveSetSolver {
     const double rho = ms().road_penalty, w = road_stiffness();
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
-      s.qx = s.gx;
+      s.qx = s.gx_cost;
       s.hx = s.hxx;
       if (k == 0) continue;
       switch (s.road) {
@@ -516,7 +471,7 @@ class ActiveSetSolver {
         s.quz.template leftCols<nx>() += s.curv_ux;
       }
       s.quu.diagonal().array() += regularisation;
-      s.qu = s.gu + s.b.transpose() * y.template head<nx>() + y.template tail<nu>();
+      s.qu = s.gu_cost + s.b.transpose() * y.template head<nx>() + y.template tail<nu>();
       // Eliminate the fixed inputs: their rows become du_i = delta_i, their columns move to the
       // right-hand side.
       Um reduced = s.quu;
@@ -559,7 +514,7 @@ class ActiveSetSolver {
           for (int j = i + 1; j < na; ++j) p(i, j) = p(j, i);  // symmetric to round-off
         }
         s.p_vec.template head<nx>() = s.qx + s.a.transpose() * y.template head<nx>();
-        s.p_vec.template tail<nu>() = s.gv;
+        s.p_vec.template tail<nu>() = s.gv_cost;
         s.p_vec.noalias() += s.quz.transpose() * s.feedforward;
       }
     }
@@ -775,9 +730,9 @@ class ActiveSetSolver {
     double d = 0;
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
-      d += s.gx.dot(s.dx);
-      if (k < n) d += s.gu.dot(s.du);
-      if (k > 0 && k < n) d += s.gv.dot(stages_[k - 1].du);
+      d += s.gx_cost.dot(s.dx);
+      if (k < n) d += s.gu_cost.dot(s.du);
+      if (k > 0 && k < n) d += s.gv_cost.dot(stages_[k - 1].du);
       if (k >= 1) {
         const double above = s.x(iy) - ms().lateral_max, below = ms().lateral_min - s.x(iy);
         const double dpy = s.dx(iy);
@@ -847,16 +802,8 @@ class ActiveSetSolver {
     double value = 0;
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
-      const Xv dg = s.x_trial - in_->x_goal;
-      const Xv dt = s.x_trial - in_->tracking.reference;
-      value +=
-          dg.dot(set.state_weight.cwiseProduct(dg)) + dt.dot(s.tracking_weight.cwiseProduct(dt));
-      if (k < n) {
-        const Uv& before = k == 0 ? in_->u_prev : stages_[k - 1].u_trial;
-        const Uv du = s.u_trial - before;
-        value += s.u_trial.dot(set.input_weight.cwiseProduct(s.u_trial)) +
-                 du.dot(set.input_rate_weight.cwiseProduct(du));
-      }
+      const Uv* before = k == n ? nullptr : k == 0 ? &in_->u_prev : &stages_[k - 1].u_trial;
+      detail::add_trial_stage_cost(value, set, *in_, s, before);
       if (k >= 1) value += set.road_penalty * problem_.road_violation(s.x_trial(iy));
     }
     return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
@@ -934,25 +881,6 @@ class ActiveSetSolver {
   void fail(std::string why) {
     result_.status = Status::failed;
     result_.message = std::move(why);
-  }
-
-  // Copies the iterate out as a rollout of its inputs, with cost and violation.
-  void finish(Clock::time_point t0) {
-    const int n = horizon();
-    for (int k = 0; k < n; ++k) result_.u.col(k) = stages_[k].u;
-    if (result_.u.allFinite()) {
-      problem_.rollout(in_->x0, result_.u, result_.x);
-    } else {
-      result_.x.setConstant(NAN);
-    }
-    result_.cost = problem_.cost(*in_, result_.x, result_.u);
-    result_.constraint_violation = problem_.max_road_violation(result_.x);
-    result_.kkt_residual = result_.status == Status::failed ? NAN : kkt_;
-    if (result_.status != Status::failed && !result_.x.allFinite()) {
-      fail("the rollout of the solution is not finite");
-    }
-    has_solution_ = result_.status != Status::failed;
-    result_.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
   }
 
   MpcProblem<M> problem_;

@@ -16,6 +16,7 @@
 #include "hlmpc/core/numerical_diff.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
+#include "hlmpc/solvers/stage_terms.hpp"
 #include "hlmpc/solvers/structured_solver_settings.hpp"
 
 namespace hlmpc {
@@ -75,22 +76,13 @@ class StructuredSolver {
     const auto t0 = Clock::now();
     in_ = &instance;
     result_.message.clear();
-    try {
-      initialise(start);
-      iterate(t0);
-    } catch (const invalid_argument&) {
-      throw;
-    } catch (const std::exception& e) {
-      fail(std::string("exception during the solve: ") + e.what());
-    }
-    try {
-      finish(t0);
-    } catch (const std::exception& e) {
-      fail(std::string("exception during the solve: ") + e.what());
-      result_.x.setConstant(NAN);
-      has_solution_ = false;
-      result_.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
-    }
+    detail::guarded_solve(
+        result_, t0, has_solution_,
+        [&] {
+          initialise(start);
+          iterate(t0);
+        },
+        [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
     return result_;
   }
 
@@ -309,30 +301,7 @@ class StructuredSolver {
   }
 
   // Cost gradient and Hessian (Gauss-Newton: the cost's own, exact) at every stage.
-  void cost_derivatives() {
-    const int n = horizon();
-    const auto& set = ms();
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = stages_[k];
-      const Xv& w = s.tracking_weight;
-      s.gx_cost = 2.0 * set.state_weight.cwiseProduct(s.x - in_->x_goal) +
-                  2.0 * w.cwiseProduct(s.x - in_->tracking.reference);
-      s.hxx = 2.0 * (set.state_weight + w);
-      if (k < n) {
-        const Uv before = k == 0 ? in_->u_prev : stages_[k - 1].u;
-        const Uv rate = set.input_rate_weight.cwiseProduct(s.u - before);
-        s.gu_cost = 2.0 * set.input_weight.cwiseProduct(s.u) + 2.0 * rate;
-        s.gv_cost = -2.0 * rate;
-        s.hvv = 2.0 * set.input_rate_weight;
-        s.huu = 2.0 * (set.input_weight + set.input_rate_weight);
-      } else {
-        s.gu_cost.setZero();
-        s.gv_cost.setZero();
-        s.hvv.setZero();
-        s.huu.setZero();
-      }
-    }
-  }
+  void cost_derivatives() { detail::stage_cost_derivatives(ms(), *in_, stages_); }
 
   // First-order residual at the current iterate with the current duals (IPOPT's scaling).
   double kkt_residual() {
@@ -407,25 +376,9 @@ class StructuredSolver {
     }
   }
 
-  // Curvature of the dynamics weighted by the costates, by forward differences of the analytic
-  // Jacobians (any model qualifies); symmetrised.
+  // Curvature of the dynamics weighted by the costates (symmetrised).
   void dynamics_curvature() {
-    const int n = horizon();
-    for (int k = 0; k < n; ++k) {
-      Stage& s = stages_[k];
-      const Eigen::Matrix<double, na, na> h =
-          weighted_dynamics_curvature(problem_.model(), s.x, s.u, ms().dt, s.costate, s.a, s.b);
-      s.curv_xx = k == 0 ? Eigen::Matrix<double, nx, nx>::Zero().eval()
-                         : h.template topLeftCorner<nx, nx>().eval();
-      s.curv_ux = k == 0 ? Eigen::Matrix<double, nu, nx>::Zero().eval()
-                         : h.template bottomLeftCorner<nu, nx>().eval();
-      s.curv_uu = h.template bottomRightCorner<nu, nu>();
-      if (!s.curv_xx.allFinite() || !s.curv_ux.allFinite() || !s.curv_uu.allFinite()) {
-        s.curv_xx.setZero();
-        s.curv_ux.setZero();
-        s.curv_uu.setZero();
-      }
-    }
+    detail::stage_dynamics_curvature(problem_.model(), ms().dt, stages_);
   }
 
   // Riccati factorisation (with_factor) and back-substitution for the current gradients;
@@ -724,15 +677,9 @@ class StructuredSolver {
     double value = 0;
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
-      const Xv dg = s.x_trial - in_->x_goal;
-      const Xv dt = s.x_trial - in_->tracking.reference;
-      value +=
-          dg.dot(set.state_weight.cwiseProduct(dg)) + dt.dot(s.tracking_weight.cwiseProduct(dt));
+      const Uv* before = k == n ? nullptr : k == 0 ? &in_->u_prev : &stages_[k - 1].u_trial;
+      detail::add_trial_stage_cost(value, set, *in_, s, before);
       if (k < n) {
-        const Uv& before = k == 0 ? in_->u_prev : stages_[k - 1].u_trial;
-        const Uv du = s.u_trial - before;
-        value += s.u_trial.dot(set.input_weight.cwiseProduct(s.u_trial)) +
-                 du.dot(set.input_rate_weight.cwiseProduct(du));
         // One logarithm of the product of the distances (each in (0, range]) instead of 2 nu.
         const double product =
             ((s.u_trial - set.input_lower).array() * (set.input_upper - s.u_trial).array()).prod();
@@ -843,25 +790,6 @@ class StructuredSolver {
   void fail(std::string why) {
     result_.status = Status::failed;
     result_.message = std::move(why);
-  }
-
-  // Copies the iterate out as a rollout of its inputs, with cost and violation.
-  void finish(Clock::time_point t0) {
-    const int n = horizon();
-    for (int k = 0; k < n; ++k) result_.u.col(k) = stages_[k].u;
-    if (result_.u.allFinite()) {
-      problem_.rollout(in_->x0, result_.u, result_.x);
-    } else {
-      result_.x.setConstant(NAN);
-    }
-    result_.cost = problem_.cost(*in_, result_.x, result_.u);
-    result_.constraint_violation = problem_.max_road_violation(result_.x);
-    result_.kkt_residual = result_.status == Status::failed ? NAN : kkt_;
-    if (result_.status != Status::failed && !result_.x.allFinite()) {
-      fail("the rollout of the solution is not finite");
-    }
-    has_solution_ = result_.status != Status::failed;
-    result_.solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
   }
 
   MpcProblem<M> problem_;
