@@ -14,7 +14,7 @@ target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
 # The closed-loop programs: command line (CLI11) and JSON output.
-foreach(program eval episode train stress)
+foreach(program eval episode train stress search)
   add_executable(hlmpc-${program} ${program}.cpp)
   target_link_libraries(hlmpc-${program} PRIVATE hlmpc::hlmpc CLI11::CLI11
                                                  nlohmann_json::nlohmann_json hlmpc_warnings)

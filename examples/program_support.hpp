@@ -75,14 +75,14 @@ struct CommonOptions {
   std::string road = "straight";
   int curriculum = 3;
   int max_iterations = 200;
-  std::string solver = "structured";
+  std::string solver = "active-set";
 };
 
 /// `--solver`, for the programs that run closed loops with either real-time solver.
 inline void add_solver_option(CLI::App& app, CommonOptions& o) {
   app.add_option("--solver", o.solver,
-                 "MPC solver: structured (interior point, the default; docs/results.md was "
-                 "measured with it) or active-set (docs/mpc.md)")
+                 "MPC solver: active-set (the default, docs/mpc.md) or structured (interior "
+                 "point)")
       ->check(CLI::IsMember({"structured", "active-set"}))
       ->capture_default_str();
 }
@@ -90,15 +90,15 @@ inline void add_solver_option(CLI::App& app, CommonOptions& o) {
 /// Calls f with the solver named by the options, built for `problem` with their iteration cap.
 template <class F>
 decltype(auto) with_solver(const CommonOptions& o, const hlmpc::MpcProblem<Car>& problem, F&& f) {
-  if (o.solver == "active-set") {
-    hlmpc::ActiveSetSolverSettings s;
+  if (o.solver == "structured") {
+    hlmpc::StructuredSolverSettings s;
     s.max_iterations = o.max_iterations;
-    hlmpc::ActiveSetSolver<Car> solver(problem, s);
+    hlmpc::StructuredSolver<Car> solver(problem, s);
     return f(solver);
   }
-  hlmpc::StructuredSolverSettings s;
+  hlmpc::ActiveSetSolverSettings s;
   s.max_iterations = o.max_iterations;
-  hlmpc::StructuredSolver<Car> solver(problem, s);
+  hlmpc::ActiveSetSolver<Car> solver(problem, s);
   return f(solver);
 }
 

@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
     for (const auto& item : instances) {
       const std::string name = !solver_override.empty() ? solver_override
                                : item.solver            ? *item.solver
-                                                        : "structured";
+                                                        : "active-set";
 #ifndef HLMPC_HAVE_IPOPT
       if (name == "ipopt") {
         throw hlmpc::invalid_argument("solver = \"ipopt\": not available in this build");

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "hlmpc/io/atomic_file.hpp"
@@ -21,6 +22,8 @@ namespace fs = std::filesystem;
 
 struct TrainOptions {
   Method method = Method::crl;
+  std::string preset = "hlmpc";
+  std::string solver = "active-set";
   std::string scenario = "paper";
   std::string sim = "numeric";
   std::string road = "straight";
@@ -32,17 +35,56 @@ struct TrainOptions {
   std::string out;
   int checkpoint_every = 10;
   int max_iterations = 200;
-  bool central = false;
-  int scenarios_per_update = 1;
+  // Overrides of the preset (unset: the preset's value).
+  std::optional<bool> central;
+  std::optional<int> scenarios_per_update;
+  std::optional<std::string> estimator;
+  std::optional<std::string> perturb;
+  std::optional<int> directions;
+  std::optional<double> perturbation_std;
+  std::optional<bool> rank_shaping;
+  std::optional<std::string> output_map;
+  std::optional<double> learning_rate;
+  std::optional<int> decay_every;
 };
 
-std::vector<int> parse_updates(const std::string& text, Method m, bool fine_tune) {
+// The preset with the command line's overrides applied.
+hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
+  hlmpc::LearnerPreset p = hlmpc::LearnerPreset::named(o.preset);
+  hlmpc::TrainerOptions& t = p.trainer;
+  if (o.estimator) {
+    t.estimator = *o.estimator == "antithetic" ? hlmpc::GradientEstimator::antithetic
+                                               : hlmpc::GradientEstimator::coordinate;
+  }
+  if (o.perturb) {
+    t.space = *o.perturb == "output" ? hlmpc::PerturbationSpace::output
+                                     : hlmpc::PerturbationSpace::decision;
+  }
+  if (o.central) t.central_differences = *o.central;
+  if (o.scenarios_per_update) t.scenarios_per_update = *o.scenarios_per_update;
+  if (o.directions) t.directions = *o.directions;
+  if (o.perturbation_std) t.perturbation_std = *o.perturbation_std;
+  if (o.rank_shaping) t.rank_shaping = *o.rank_shaping;
+  if (o.output_map) p.relative_output_map = *o.output_map == "relative";
+  if (o.learning_rate) p.adam.learning_rate = *o.learning_rate;
+  if (o.decay_every) p.adam.decay_every = *o.decay_every;
+  if (t.central_differences && t.estimator == hlmpc::GradientEstimator::antithetic) {
+    throw std::invalid_argument(
+        "--central applies to --estimator coordinate, not to the antithetic estimator");
+  }
+  t.validate();
+  p.adam.validate();
+  return p;
+}
+
+std::vector<int> parse_updates(const std::string& text, Method m, bool fine_tune,
+                               const hlmpc::LearnerPreset& preset) {
   const std::size_t want = m == Method::rl || fine_tune ? 1 : 3;
   std::vector<int> v;
   if (text.empty()) {
     v = fine_tune         ? std::vector<int>{20}
-        : m == Method::rl ? std::vector<int>{300}
-                          : std::vector<int>{100, 100, 100};
+        : m == Method::rl ? std::vector<int>{preset.rl_updates}
+                          : preset.crl_updates;
   } else {
     std::stringstream in(text);
     std::string item;
@@ -96,9 +138,20 @@ hlmpc::Normalisation normalisation_for(const hlmpc::Curriculum<Sc>& c) {
   return total;
 }
 
-nlohmann::json training_json(const TrainOptions& o, const std::vector<int>& updates,
-                             const std::vector<std::string>& names, long done) {
+nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& p,
+                             const std::vector<int>& updates, const std::vector<std::string>& names,
+                             long done) {
+  const hlmpc::TrainerOptions& t = p.trainer;
   return {{"method", display_name(o.method)},
+          {"preset", p.name},
+          {"solver", o.solver},
+          {"estimator",
+           t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
+          {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
+          {"directions", t.directions},
+          {"perturbation_std", t.perturbation_std},
+          {"rank_shaping", t.rank_shaping},
+          {"output_map", p.relative_output_map ? "relative" : "paper"},
           {"scenario", o.scenario},
           {"sim", o.sim},
           {"road", o.road},
@@ -107,8 +160,8 @@ nlohmann::json training_json(const TrainOptions& o, const std::vector<int>& upda
           {"stage_names", names},
           {"stage_updates", updates},
           {"updates_done", done},
-          {"central_differences", o.central},
-          {"scenarios_per_update", o.scenarios_per_update},
+          {"central_differences", t.central_differences},
+          {"scenarios_per_update", t.scenarios_per_update},
           {"max_iterations", o.max_iterations}};
 }
 
@@ -138,9 +191,12 @@ std::vector<std::string> read_rows(const fs::path& csv, long keep, double& wall)
   return rows;
 }
 
-template <class Sc>
-int train(const TrainOptions& o, const typename Sc::Settings& c3) {
-  const std::vector<int> updates = parse_updates(o.updates, o.method, !o.fine_tune_from.empty());
+template <class Sc, class S>
+int train(const TrainOptions& o, const typename Sc::Settings& c3,
+          const typename S::Settings& solver_settings) {
+  const hlmpc::LearnerPreset preset = learner_for(o);
+  const std::vector<int> updates =
+      parse_updates(o.updates, o.method, !o.fine_tune_from.empty(), preset);
   const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o, updates, c3);
   curriculum.validate();
   std::vector<std::string> names;
@@ -157,17 +213,10 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3) {
   if (!o.resume.empty()) {
     const fs::path dir(o.resume);
     state.emplace(hlmpc::load_policy(dir / "checkpoint.json"));
-    const nlohmann::json expected = training_json(o, updates, names, 0);
-    for (const char* key :
-         {"method", "scenario", "sim", "road", "fine_tuned_from", "seed", "stage_updates",
-          "central_differences", "scenarios_per_update", "max_iterations"}) {
-      // Checkpoints from before the SUMO co-simulation have no sim, road or source.
-      const std::string k = key;
-      const nlohmann::json missing = k == "sim"               ? nlohmann::json("numeric")
-                                     : k == "road"            ? nlohmann::json("straight")
-                                     : k == "fine_tuned_from" ? nlohmann::json("")
-                                                              : nlohmann::json();
-      const nlohmann::json got = state->training.value(key, missing);
+    const nlohmann::json expected = training_json(o, preset, updates, names, 0);
+    for (const auto& [key, value] : expected.items()) {
+      if (key == "updates_done" || key == "stage_names") continue;
+      const nlohmann::json got = state->training.value(key, nlohmann::json());
       if (got != expected[key]) {
         throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
                                     got.dump() + ", this run's is " + expected[key].dump());
@@ -190,28 +239,25 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3) {
                  curriculum.total_updates());
   } else {
     const auto norm = normalisation_for(curriculum);
-    auto policy = hlmpc::Policy::create(layout, norm, hlmpc::derive_seed(o.seed, 0x706f6c));
+    auto policy = hlmpc::Policy::create(layout, norm, hlmpc::derive_seed(o.seed, 0x706f6c),
+                                        preset.output_map(layout));
     const auto np = policy.network().parameters().size();
-    state.emplace(hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), {}});
+    state.emplace(hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np, preset.adam), {}});
   }
 
   // Every stage shares one MPC: the scenarios' road bounds are the same across curricula.
   const hlmpc::MpcProblem<Car> problem(
       Car{}, hlmpc::mpc_settings_for<Sc, Car>(curriculum.stages.front().scenario));
-  hlmpc::StructuredSolverSettings ss;
-  ss.max_iterations = o.max_iterations;
-  hlmpc::TrainerOptions to;
+  hlmpc::TrainerOptions to = preset.trainer;
   to.seed = o.seed;
   to.threads = threads_for(o.sim, o.threads);
-  to.central_differences = o.central;
-  to.scenarios_per_update = o.scenarios_per_update;
-  hlmpc::Trainer<Sc, Solver> trainer(Solver(problem, ss), to);
+  hlmpc::Trainer<Sc, S> trainer(S(problem, solver_settings), to);
 
   auto save = [&](long done) {
     std::string csv = csv_header(nz);
     for (const auto& r : rows) csv += r;
     hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
-    state->training = training_json(o, updates, names, done);
+    state->training = training_json(o, preset, updates, names, done);
     hlmpc::save_policy(out / "checkpoint.json", *state);
   };
 
@@ -262,8 +308,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"mpc-crl", "mpc-rl", "mpc-se3-crl"}));
   app.add_option("--seed", o.seed, "training seed")->capture_default_str();
   app.add_option("--updates", o.updates,
-                 "updates per stage: a,b,c for mpc-crl and mpc-se3-crl (100,100,100), n for mpc-rl "
-                 "(300)");
+                 "updates per stage: a,b,c for mpc-crl and mpc-se3-crl, n for mpc-rl (hlmpc: "
+                 "20,60,120 and 200; paper: 100,100,100 and 300)");
   app.add_option("--threads", o.threads, "rollout threads (0: one per hardware thread)")
       ->check(CLI::Range(0, 1024));
   app.add_option("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
@@ -278,11 +324,57 @@ int main(int argc, char** argv) {
   app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  app.add_flag("--central", o.central, "central differences (27 rollouts per update)");
-  app.add_option("--scenarios-per-update", o.scenarios_per_update,
-                 "average the gradient over this many scenarios")
-      ->check(CLI::Range(1, 1000))
+  app.add_option("--preset", o.preset,
+                 "learner: hlmpc (the default, docs/learning.md) or paper (spec §5 exactly: one "
+                 "scenario, 13 one-sided unit perturbations of z, 100/100/100, Adam 3e-4)")
+      ->check(CLI::IsMember({"hlmpc", "paper"}))
       ->capture_default_str();
+  app.add_option("--solver", o.solver,
+                 "MPC solver of the rollouts: active-set (the default) or structured (interior "
+                 "point)")
+      ->check(CLI::IsMember({"active-set", "structured"}))
+      ->capture_default_str();
+  // Overrides of the preset's values, for ablations.
+  app.add_flag_callback(
+      "--central", [&o] { o.central = true; },
+      "central differences (coordinate estimator: 27 rollouts per scenario)");
+  app.add_option_function<int>(
+         "--scenarios-per-update", [&o](int v) { o.scenarios_per_update = v; },
+         "average the gradient over this many scenarios (paper 1, hlmpc 8)")
+      ->check(CLI::Range(1, 1000));
+  app.add_option_function<std::string>(
+         "--estimator", [&o](const std::string& v) { o.estimator = v; },
+         "coordinate (Eq. 12, the paper) or antithetic (random direction pairs, hlmpc)")
+      ->check(CLI::IsMember({"coordinate", "antithetic"}));
+  app.add_option_function<std::string>(
+         "--perturb", [&o](const std::string& v) { o.perturb = v; },
+         "perturb the decision z (paper) or the network output (hlmpc: each entry's natural "
+         "scale)")
+      ->check(CLI::IsMember({"decision", "output"}));
+  app.add_option_function<int>(
+         "--directions", [&o](int v) { o.directions = v; },
+         "antithetic direction pairs per scenario (hlmpc 3)")
+      ->check(CLI::Range(1, 1000));
+  app.add_option_function<double>(
+         "--perturbation-std", [&o](double v) { o.perturbation_std = v; },
+         "perturbation size: eps_j ~ N(0, std^2) (paper 1) or sigma of the directions (hlmpc 0.5)")
+      ->check(CLI::PositiveNumber);
+  app.add_option_function<std::string>(
+         "--rank-shaping", [&o](const std::string& v) { o.rank_shaping = v == "on"; },
+         "centred ranks of an update's rewards instead of the rewards: on (hlmpc) or off (paper)")
+      ->check(CLI::IsMember({"on", "off"}));
+  app.add_option_function<std::string>(
+         "--output-map", [&o](const std::string& v) { o.output_map = v; },
+         "paper (affine, absolute) or relative (hlmpc: from the gap and the ego lane, log weights)")
+      ->check(CLI::IsMember({"paper", "relative"}));
+  app.add_option_function<double>(
+         "--learning-rate", [&o](double v) { o.learning_rate = v; },
+         "Adam's initial learning rate (paper 3e-4, hlmpc 1e-3)")
+      ->check(CLI::PositiveNumber);
+  app.add_option_function<int>(
+         "--decay-every", [&o](int v) { o.decay_every = v; },
+         "learning rate x 0.96 every this many updates (paper 32, hlmpc 10)")
+      ->check(CLI::Range(1, 1000000));
   CLI11_PARSE(app, argc, argv);
   if (o.sim == "sumo") {
     if (o.resume.empty()) {
@@ -311,7 +403,14 @@ int main(int argc, char** argv) {
       if constexpr (requires { c3.network.road; }) {
         c3.network.road = o.road == "ring" ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
       }
-      return train<Sc>(o, c3);
+      if (o.solver == "structured") {
+        hlmpc::StructuredSolverSettings ss;
+        ss.max_iterations = o.max_iterations;
+        return train<Sc, hlmpc::StructuredSolver<Car>>(o, c3, ss);
+      }
+      hlmpc::ActiveSetSolverSettings as;
+      as.max_iterations = o.max_iterations;
+      return train<Sc, hlmpc::ActiveSetSolver<Car>>(o, c3, as);
     });
   } catch (const std::exception& e) {
     std::cerr << "\nhlmpc-train: " << e.what() << "\n";

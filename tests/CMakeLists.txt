@@ -118,6 +118,37 @@ if(HLMPC_BUILD_EXAMPLES)
            --method mpc-crl --seed 7 --updates 6,3,3 --checkpoint-every 2 --threads 2)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
+  # The default learner learns: a short run beats the untrained policy by 20 points.
+  add_test(NAME train_improves_success COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2)
+  set_tests_properties(train_improves_success PROPERTIES PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
+  # The paper's preset, and bad values of the learner's options.
+  add_test(NAME train_paper_preset COMMAND hlmpc-train --method mpc-crl --preset paper --updates 1,1,1 --out ${train_dir}/paper)
+  set_tests_properties(train_paper_preset PROPERTIES PASS_REGULAR_EXPRESSION "MPC-CRL: 3 updates")
+  foreach(bad "--preset;fast" "--estimator;newton" "--perturb;weights" "--directions;0"
+              "--perturbation-std;-1" "--rank-shaping;maybe" "--output-map;polar"
+              "--learning-rate;0" "--decay-every;0" "--solver;simplex" "--scenarios-per-update;0")
+    list(GET bad 0 flag)
+    string(REPLACE "--" "" name ${flag})
+    add_test(NAME train_bad_${name} COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 ${bad} --out ${train_dir}/bad_${name})
+    list(GET bad 1 value)
+    set_tests_properties(train_bad_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${flag}.*${value}|${value}.*${flag}|${flag}")
+    add_test(NAME train_bad_${name}_fails COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 ${bad} --out ${train_dir}/bad_${name})
+    set_tests_properties(train_bad_${name}_fails PROPERTIES WILL_FAIL TRUE)
+  endforeach()
+  add_test(NAME train_central_antithetic COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --central --out ${train_dir}/bad_central)
+  set_tests_properties(train_central_antithetic PROPERTIES PASS_REGULAR_EXPRESSION "--central applies to --estimator coordinate")
+  # The per-scenario decision search: the summary's keys, and bad values.
+  add_test(NAME search_short COMMAND hlmpc-search --trials 3 --seed 5 --budget 16 --population 8 --threads 2
+                                    --json ${CMAKE_CURRENT_BINARY_DIR}/search_short.json)
+  set_tests_properties(search_short PROPERTIES PASS_REGULAR_EXPRESSION "of 3 scenarios .*budget 16")
+  foreach(bad "--budget;0" "--population;1" "--trials;0" "--curriculum;4" "--solver;simplex")
+    list(GET bad 0 flag)
+    string(REPLACE "--" "" name ${flag})
+    add_test(NAME search_bad_${name} COMMAND hlmpc-search ${bad})
+    set_tests_properties(search_bad_${name} PROPERTIES WILL_FAIL TRUE)
+  endforeach()
+
   if(HLMPC_PLOT_PYTHON AND NOT matplotlib_missing)
     add_test(NAME training_plot COMMAND ${HLMPC_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plot_training.py
              --out ${train_dir}/fig2.png ${train_dir}/crl ${train_dir}/se3)

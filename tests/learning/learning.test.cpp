@@ -249,7 +249,7 @@ TEST_CASE("policy files: round trip, and corrupted files rejected with a clear e
       return j.dump();
     };
     nlohmann::json j = nlohmann::json::parse(text);
-    j["version"] = 2;
+    j["version"] = 3;
     rejects(rebuild(j), "version");
     j = nlohmann::json::parse(text);
     j["layout"] = "polar";
@@ -324,4 +324,220 @@ TEST_CASE("a short curriculum-1 run improves R_DV") {
   const double after = mean_reward();
   MESSAGE("R_DV on 100 held-out scenarios: " << before << " -> " << after);
   CHECK(after > before + 0.5 * std::abs(before));
+}
+
+TEST_CASE("the antithetic estimator recovers a linear gradient, and ranks are centred") {
+  hlmpc::Random r(4);
+  const Eigen::VectorXd a = random_vector(13, r), x = random_vector(13, r);
+  // 13 independent directions span the space, so a linear reward is recovered through the
+  // directions' sample covariance: g = D D' a / K.
+  const Eigen::MatrixXd d = hlmpc::random_directions(13, 40, r);
+  const auto points = hlmpc::antithetic_points(x, d, 0.3);
+  REQUIRE(points.size() == 81u);
+  CHECK((points[1] - x - 0.3 * d.col(0)).norm() < 1e-12);
+  CHECK((points[41] - x + 0.3 * d.col(0)).norm() < 1e-12);
+  std::vector<double> rewards;
+  for (const auto& p : points) rewards.push_back(a.dot(p));
+  const Eigen::VectorXd g = hlmpc::antithetic_gradient(d, 0.3, rewards);
+  CHECK((g - d * d.transpose() * a / 40.0).norm() < 1e-9);
+  // A curvature does not bias it: the antithetic pair cancels the even part.
+  std::vector<double> with_curvature;
+  for (const auto& p : points) with_curvature.push_back(a.dot(p) + 5 * p.squaredNorm());
+  const Eigen::VectorXd gc = hlmpc::antithetic_gradient(d, 0.3, with_curvature);
+  CHECK((gc - d * d.transpose() * (a + 10 * x) / 40.0).norm() < 1e-8);
+  CHECK_THROWS_AS(hlmpc::antithetic_gradient(d, 0.3, {1.0, 2.0}), hlmpc::invalid_argument);
+  CHECK_THROWS_AS(hlmpc::antithetic_points(x, d, 0.0), hlmpc::invalid_argument);
+
+  const auto ranks = hlmpc::centred_ranks({100, -3000, 100, 0, -5});
+  CHECK(ranks == std::vector<double>{0.375, -0.5, 0.375, 0.0, -0.25});
+  CHECK(hlmpc::centred_ranks({7}) == std::vector<double>{0.0});
+}
+
+TEST_CASE("the relative output map: anchored to the scene, log-scale weights, exact derivative") {
+  const hlmpc::OutputMap m = hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented);
+  CHECK_FALSE(m.affine());
+  CHECK(hlmpc::OutputMap::paper(hlmpc::LayoutKind::augmented).affine());
+  hlmpc::LaneChangeScenario sc(hlmpc::LaneChangeSettings::curriculum(3), 12);
+  const hlmpc::Observation o = hlmpc::observe(sc, sc.ego_start());
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(13);
+  const Eigen::VectorXd z = m.apply(zero, o);
+  CHECK(z(0) == doctest::Approx(o(4) + 5));  // 5 m ahead of the gap's centre
+  CHECK(z(1) == doctest::Approx(o(1)));      // in the ego's lane
+  CHECK(z(7) == doctest::Approx(std::exp(2.0)));
+  hlmpc::Random r(3);
+  const Eigen::VectorXd y = random_vector(13, r);
+  const Eigen::VectorXd d = m.derivative(y);
+  for (int i = 0; i < 13; ++i) {
+    Eigen::VectorXd plus = y, minus = y;
+    plus(i) += 1e-6;
+    minus(i) -= 1e-6;
+    const double fd = (m.apply(plus, o)(i) - m.apply(minus, o)(i)) / 2e-6;
+    CHECK(d(i) == doctest::Approx(fd).epsilon(1e-6));
+  }
+  // Far past the clamp the weight stops growing (no overflow) and its derivative is 0.
+  Eigen::VectorXd huge = zero;
+  huge(7) = 1e6;
+  CHECK(std::isfinite(m.apply(huge, o)(7)));
+  CHECK(m.derivative(huge)(7) == 0.0);
+  hlmpc::OutputMap bad = m;
+  bad.anchor[3] = 10;
+  CHECK_THROWS_WITH_AS(bad.validate(13), doctest::Contains("output_map.anchor[3] = 10"),
+                       hlmpc::invalid_argument);
+  bad = m;
+  bad.anchor[7] = 4;
+  CHECK_THROWS_WITH_AS(bad.validate(13), doctest::Contains("cannot be anchored"),
+                       hlmpc::invalid_argument);
+}
+
+TEST_CASE("policy files keep the relative output map, and version-1 files still load") {
+  namespace fs = std::filesystem;
+  const hlmpc::Normalisation n = hlmpc::Normalisation::of<hlmpc::LaneChangeScenario>(
+      hlmpc::LaneChangeSettings::curriculum(3), 200);
+  const hlmpc::Policy p =
+      hlmpc::Policy::create(hlmpc::LayoutKind::augmented, n, 3,
+                            hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), {8});
+  const std::string text = hlmpc::policy_to_text(
+      {p, hlmpc::Adam(p.network().parameters().size()), nlohmann::json::object()});
+  const hlmpc::PolicyFile back = hlmpc::parse_policy(text);
+  CHECK(back.policy.output_map().anchor == p.output_map().anchor);
+  CHECK(back.policy.output_map().exponential == p.output_map().exponential);
+  hlmpc::LaneChangeScenario sc(hlmpc::LaneChangeSettings::curriculum(3), 5);
+  const hlmpc::Observation o = hlmpc::observe(sc, sc.ego_start());
+  CHECK(back.policy.decide(o) == p.decide(o));
+  // A version-1 file (affine map, no anchor or exponential keys) reads as the paper's map.
+  const hlmpc::Policy affine = hlmpc::Policy::create(hlmpc::LayoutKind::augmented, n, 3, {8});
+  auto j = nlohmann::json::parse(hlmpc::policy_to_text(
+      {affine, hlmpc::Adam(affine.network().parameters().size()), nlohmann::json::object()}));
+  j.erase("checksum");
+  j["version"] = 1;
+  j["output_map"].erase("anchor");
+  j["output_map"].erase("exponential");
+  j["checksum"] = hlmpc::detail::fnv1a_hex(j.dump());
+  const hlmpc::PolicyFile v1 = hlmpc::parse_policy(j.dump());
+  CHECK(v1.policy.output_map().affine());
+  CHECK(v1.policy.decide(o) == affine.decide(o));
+  // A version-2 file without them is incomplete.
+  j["version"] = 2;
+  j.erase("checksum");
+  j["checksum"] = hlmpc::detail::fnv1a_hex(j.dump());
+  CHECK_THROWS_WITH_AS(hlmpc::parse_policy(j.dump()), doctest::Contains("output_map.anchor"),
+                       hlmpc::invalid_argument);
+}
+
+TEST_CASE("policy gradient through the relative output map and the output-space gradient") {
+  const hlmpc::Normalisation n = hlmpc::Normalisation::of<hlmpc::LaneChangeScenario>(
+      hlmpc::LaneChangeSettings::curriculum(3), 200);
+  const hlmpc::Policy p =
+      hlmpc::Policy::create(hlmpc::LayoutKind::augmented, n, 6,
+                            hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), {16, 16});
+  hlmpc::LaneChangeScenario sc(hlmpc::LaneChangeSettings::curriculum(3), 8);
+  const hlmpc::Observation o = hlmpc::observe(sc, sc.ego_start());
+  hlmpc::Random r(2);
+  const Eigen::VectorXd c = random_vector(13, r);
+  hlmpc::Mlp::Tape tape;
+  p.decide(o, tape);
+  const Eigen::VectorXd g = p.gradient(tape, c);          // d(c . z)/d theta
+  const Eigen::VectorXd gy = p.output_gradient(tape, c);  // d(c . y)/d theta
+  for (Eigen::Index i = 0; i < g.size(); i += 11) {
+    hlmpc::Policy plus = p, minus = p;
+    plus.network().parameters()(i) += 1e-6;
+    minus.network().parameters()(i) -= 1e-6;
+    const double fd = c.dot(plus.decide(o) - minus.decide(o)) / 2e-6;
+    CHECK(std::abs(g(i) - fd) < 1e-6 + 1e-5 * std::abs(fd));
+    const double fdy =
+        c.dot(plus.network().forward(n.apply(o)) - minus.network().forward(n.apply(o))) / 2e-6;
+    CHECK(std::abs(gy(i) - fdy) < 1e-7 + 1e-5 * std::abs(fdy));
+  }
+}
+
+TEST_CASE("the presets: paper is spec §5 exactly, hlmpc is the stronger default") {
+  const auto paper = hlmpc::LearnerPreset::named("paper");
+  CHECK(paper.trainer.estimator == hlmpc::GradientEstimator::coordinate);
+  CHECK(paper.trainer.space == hlmpc::PerturbationSpace::decision);
+  CHECK(paper.trainer.scenarios_per_update == 1);
+  CHECK(paper.trainer.perturbation_std == 1.0);
+  CHECK_FALSE(paper.trainer.rank_shaping);
+  CHECK(paper.adam.learning_rate == 3e-4);
+  CHECK(paper.adam.decay_every == 32);
+  CHECK(paper.crl_updates == std::vector<int>{100, 100, 100});
+  CHECK(paper.rl_updates == 300);
+  CHECK(paper.output_map(hlmpc::LayoutKind::augmented).affine());
+  const auto ours = hlmpc::LearnerPreset::named("hlmpc");
+  CHECK(ours.trainer.estimator == hlmpc::GradientEstimator::antithetic);
+  CHECK_FALSE(ours.output_map(hlmpc::LayoutKind::se3).affine());
+  CHECK_THROWS_WITH_AS(hlmpc::LearnerPreset::named("fast"), doctest::Contains("\"fast\""),
+                       hlmpc::invalid_argument);
+  hlmpc::TrainerOptions bad = ours.trainer;
+  bad.directions = 0;
+  CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("directions = 0"),
+                       hlmpc::invalid_argument);
+  bad = ours.trainer;
+  bad.central_differences = true;
+  CHECK_THROWS_AS(bad.validate(), hlmpc::invalid_argument);
+}
+
+TEST_CASE("training with the hlmpc preset is deterministic with 1 and 2 threads") {
+  using Sc = hlmpc::LaneChangeScenario;
+  const auto crl = hlmpc::crl_curriculum<Sc>({1, 1, 0});
+  const auto preset = hlmpc::LearnerPreset::hlmpc_default();
+  const hlmpc::Normalisation n = hlmpc::Normalisation::of<Sc>(crl.stages[0].scenario, 200);
+  auto run = [&](int threads) {
+    hlmpc::Policy policy =
+        hlmpc::Policy::create(hlmpc::LayoutKind::augmented, n, 11,
+                              preset.output_map(hlmpc::LayoutKind::augmented), {16, 16});
+    hlmpc::Adam adam(policy.network().parameters().size(), preset.adam);
+    hlmpc::TrainerOptions to = preset.trainer;
+    to.threads = threads;
+    to.scenarios_per_update = 2;
+    to.directions = 2;
+    hlmpc::Trainer<Sc, hlmpc::ActiveSetSolver<Car>> trainer(
+        hlmpc::ActiveSetSolver<Car>(hlmpc::MpcProblem<Car>(
+            Car{}, hlmpc::mpc_settings_for<Sc, Car>(crl.stages[0].scenario))),
+        to);
+    int rollouts = 0;
+    for (long u = 0; u < crl.total_updates(); ++u) {
+      rollouts +=
+          trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u)).rollouts;
+    }
+    CHECK(rollouts == 2 * 1 + 2 * 5);  // C1: the nominal rollouts only; C2: 2 x (1 + 2 x 2)
+    return hlmpc::policy_to_text({policy, adam, {}});
+  };
+  CHECK(run(1) == run(2));
+}
+
+TEST_CASE(
+    "decision search: finds a successful z for an easy scenario, none for an impossible one") {
+  using Sc = hlmpc::LaneChangeScenario;
+  auto settings = hlmpc::LaneChangeSettings::curriculum(1);  // a static gap
+  const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> controller(solver);
+  const auto map = hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented);
+  hlmpc::DecisionSearchOptions options;
+  options.population = 8;
+  options.budget = 48;
+  const auto easy =
+      hlmpc::search_decision<hlmpc::AugmentedLayout, Sc>(settings, 3, controller, map, options, 1);
+  CHECK(easy.found);
+  CHECK(easy.best_outcome == hlmpc::Outcome::success);
+  CHECK(easy.episodes <= options.budget);
+  // Replaying the z found succeeds again: the search reports what it saw.
+  Sc replay(settings, 3);
+  const auto ep = hlmpc::run_episode(
+      replay, controller, hlmpc::AugmentedLayout::tracking<Car>(easy.z, problem.settings()));
+  CHECK(ep.outcome == hlmpc::Outcome::success);
+  // A gap shorter than the car: no z can merge without a contact.
+  settings.gap_length = 3.0;
+  options.budget = 12;
+  const auto impossible =
+      hlmpc::search_decision<hlmpc::AugmentedLayout, Sc>(settings, 3, controller, map, options, 1);
+  CHECK_FALSE(impossible.found);
+  CHECK(impossible.episodes == 12);
+  CHECK(impossible.best_outcome != hlmpc::Outcome::success);
+  options.budget = 0;
+  auto search = [&] {
+    return hlmpc::search_decision<hlmpc::AugmentedLayout, Sc>(settings, 3, controller, map, options,
+                                                              1);
+  };
+  CHECK_THROWS_WITH_AS(search(), doctest::Contains("budget = 0"), hlmpc::invalid_argument);
 }

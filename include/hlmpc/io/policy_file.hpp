@@ -23,9 +23,9 @@ namespace hlmpc {
 
 /// Everything a policy file holds.
 struct PolicyFile {
-  static constexpr int format_version = 1;             ///< the version this code writes and reads
-  Policy policy;                                       ///< the policy
-  Adam optimiser;                                      ///< its optimiser state
+  static constexpr int format_version = 2;  ///< the version this code writes (it reads 1 too)
+  Policy policy;                            ///< the policy
+  Adam optimiser;                           ///< its optimiser state
   nlohmann::json training = nlohmann::json::object();  ///< training progress (free-form object)
 };
 
@@ -101,8 +101,11 @@ inline std::string policy_to_text(const PolicyFile& f) {
                        {"output_activation", "linear"}};
   j["normalisation"] = {{"mean", detail::to_array(p.normalisation().mean)},
                         {"scale", detail::to_array(p.normalisation().scale)}};
-  j["output_map"] = {{"offset", detail::to_array(p.output_map().offset)},
-                     {"scale", detail::to_array(p.output_map().scale)}};
+  const OutputMap& map = p.output_map();
+  j["output_map"] = {{"offset", detail::to_array(map.offset)},
+                     {"scale", detail::to_array(map.scale)},
+                     {"anchor", map.anchor},
+                     {"exponential", map.exponential}};
   j["parameters"] = detail::to_array(net.parameters());
   const AdamSettings& a = f.optimiser.settings;
   j["optimiser"] = {{"name", "adam"},
@@ -136,8 +139,8 @@ inline PolicyFile parse_policy(std::string_view text, const std::string& source 
   const auto& format = r.member(j, "format", "");
   if (format != "hlmpc-policy") r.fail("format", "must be \"hlmpc-policy\"");
   const long version = r.integer(r.member(j, "version", ""), "version");
-  if (version != PolicyFile::format_version) {
-    r.fail("version", std::to_string(version) + " is not supported (this build reads " +
+  if (version != 1 && version != PolicyFile::format_version) {
+    r.fail("version", std::to_string(version) + " is not supported (this build reads 1 and " +
                           std::to_string(PolicyFile::format_version) + ")");
   }
   const auto& checksum = r.member(j, "checksum", "");
@@ -186,6 +189,26 @@ inline PolicyFile parse_policy(std::string_view text, const std::string& source 
     OutputMap m;
     m.offset = r.vector(r.member(map, "offset", "output_map."), "output_map.offset", nz);
     m.scale = r.vector(r.member(map, "scale", "output_map."), "output_map.scale", nz);
+    m.anchor.assign(nz, -1);
+    m.exponential.assign(nz, false);
+    if (version >= 2) {  // version 1 maps are affine
+      const auto& anchor = r.member(map, "anchor", "output_map.");
+      const auto& exponential = r.member(map, "exponential", "output_map.");
+      if (!anchor.is_array() || static_cast<int>(anchor.size()) != nz) {
+        r.fail("output_map.anchor", "must be an array of " + std::to_string(nz) + " integers");
+      }
+      if (!exponential.is_array() || static_cast<int>(exponential.size()) != nz) {
+        r.fail("output_map.exponential", "must be an array of " + std::to_string(nz) + " booleans");
+      }
+      for (int i = 0; i < nz; ++i) {
+        const std::string index = std::to_string(i);
+        m.anchor[i] = static_cast<int>(r.integer(anchor[i], "output_map.anchor[" + index + "]"));
+        if (!exponential[i].is_boolean()) {
+          r.fail("output_map.exponential[" + index + "]", "must be a boolean");
+        }
+        m.exponential[i] = exponential[i].get<bool>();
+      }
+    }
     net.set_parameters(
         r.vector(r.member(j, "parameters", ""), "parameters", net.parameters().size()));
     Policy policy(layout, std::move(net), n, m);

@@ -4,10 +4,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/learning/mlp.hpp"
@@ -73,16 +75,24 @@ struct Normalisation {
   }
 };
 
-/// The fixed affine map from the network's output y to z: `z = offset + scale (.) y`, per entry.
-/// Defaults (documented in docs/learning.md) centre a fresh network (y near 0) on a moderate
-/// decision: track `p_x = 50 m`, `p_y = 0`, `phi = 0`, `v_x = 5 m/s`, `v_y = omega = 0` with
-/// `Q_max = 1` until `t_tra = 2 s`; the scales are the natural ranges of the entries.
+/// The fixed map from the network's output y to z, per entry: `z_i = offset_i + scale_i y_i`
+/// (spec §5's affine map), plus, where `anchor_i >= 0`, the observation feature `o(anchor_i)`
+/// (a decision relative to the scene, e.g. `p_x,tra` from the gap's position), or, where
+/// `exponential_i`, `z_i = exp(offset_i + scale_i y_i)` (a positive weight spanning decades).
+/// The paper's map (`paper`) is purely affine; hlmpc's default (`relative`) anchors the reference
+/// position to the gap and the ego lane and puts the weights on a log scale (docs/learning.md).
 struct OutputMap {
-  Eigen::VectorXd offset;  ///< z at y = 0
-  Eigen::VectorXd scale;   ///< dz/dy (non-zero)
+  static constexpr double max_exponent = 12.0;  ///< exp entries: the exponent is clamped to +-this
 
-  /// The default map for a layout.
-  static OutputMap defaults(LayoutKind k) {
+  Eigen::VectorXd offset;         ///< z at y = 0 (exp entries: log z at y = 0)
+  Eigen::VectorXd scale;          ///< dz/dy (exp entries: dlog z/dy), non-zero
+  std::vector<int> anchor;        ///< per entry: observation feature added to z, or -1
+  std::vector<bool> exponential;  ///< per entry: whether z = exp(offset + scale y)
+
+  /// The paper's affine map for a layout: a fresh network (y near 0) proposes a moderate
+  /// decision, track `p_x = 50 m`, `p_y = 0`, `phi = 0`, `v_x = 5 m/s`, `v_y = omega = 0` with
+  /// `Q_max = 1` until `t_tra = 2 s`; the scales are the natural ranges of the entries.
+  static OutputMap paper(LayoutKind k) {
     OutputMap m;
     if (k == LayoutKind::augmented) {
       m.offset.resize(13);
@@ -95,22 +105,87 @@ struct OutputMap {
       m.offset << 50, 0, 0, 2;
       m.scale << 10, 2.5, 0.3, 2;
     }
+    m.anchor.assign(m.offset.size(), -1);
+    m.exponential.assign(m.offset.size(), false);
     return m;
   }
-  /// z for network output y.
-  Eigen::VectorXd apply(const Eigen::VectorXd& y) const { return offset + scale.cwiseProduct(y); }
 
-  /// Throws hlmpc::invalid_argument on a size mismatch, non-finite entries or a zero scale.
+  /// hlmpc's default map: `p_x,tra = p_x^c(0) + 5 + 5 y` (from the gap), `p_y,tra = p_y(0) + y`
+  /// (from the ego's lane), `phi`, `v_x`, `v_y`, `omega` and `t_tra` affine as in `paper` around
+  /// `(0, 6, 0, 0, 2.5)`, and `Q_max,i = exp(2 + 2 y_i)` (7.4 at y = 0, a factor e^2 per unit).
+  static OutputMap relative(LayoutKind k) {
+    OutputMap m = paper(k);
+    m.anchor[0] = 4;  // the chance's p_x in the observation (Eq. 8)
+    m.anchor[1] = 1;  // the ego's p_y
+    m.offset(0) = 5;
+    m.scale(0) = 5;
+    m.offset(1) = 0;
+    m.scale(1) = 1;
+    if (k == LayoutKind::augmented) {
+      m.offset(3) = 6;
+      for (int i = 6; i < 12; ++i) {
+        m.offset(i) = 2;
+        m.scale(i) = 2;
+        m.exponential[i] = true;
+      }
+      m.offset(12) = 2.5;
+      m.scale(12) = 1.5;
+    } else {
+      m.offset(3) = 2.5;
+      m.scale(3) = 1.5;
+    }
+    return m;
+  }
+
+  /// Whether the map is the paper's kind: affine, no anchor, no exponential entry.
+  bool affine() const {
+    return std::all_of(anchor.begin(), anchor.end(), [](int a) { return a < 0; }) &&
+           std::none_of(exponential.begin(), exponential.end(), [](bool e) { return e; });
+  }
+
+  /// z for network output y and observation o.
+  Eigen::VectorXd apply(const Eigen::VectorXd& y, const Observation& o) const {
+    Eigen::VectorXd z = offset + scale.cwiseProduct(y);
+    for (Eigen::Index i = 0; i < z.size(); ++i) {
+      if (exponential[i]) z(i) = std::exp(std::clamp(z(i), -max_exponent, max_exponent));
+      if (anchor[i] >= 0) z(i) += o(anchor[i]);
+    }
+    return z;
+  }
+
+  /// dz_i/dy_i at network output y (the map is diagonal).
+  Eigen::VectorXd derivative(const Eigen::VectorXd& y) const {
+    Eigen::VectorXd d = scale;
+    for (Eigen::Index i = 0; i < d.size(); ++i) {
+      if (!exponential[i]) continue;
+      const double e = offset(i) + scale(i) * y(i);
+      d(i) = std::abs(e) < max_exponent ? scale(i) * std::exp(e) : 0.0;
+    }
+    return d;
+  }
+
+  /// Throws hlmpc::invalid_argument on a size mismatch, non-finite entries, a zero scale, an
+  /// anchor that is no observation feature or an anchored exponential entry.
   void validate(int size) const {
     detail::require(offset.size() == size, "output_map.offset size", offset.size(),
                     ("must be " + std::to_string(size)).c_str());
     detail::require(scale.size() == size, "output_map.scale size", scale.size(),
                     ("must be " + std::to_string(size)).c_str());
+    detail::require(static_cast<int>(anchor.size()) == size, "output_map.anchor size",
+                    anchor.size(), ("must be " + std::to_string(size)).c_str());
+    detail::require(static_cast<int>(exponential.size()) == size, "output_map.exponential size",
+                    exponential.size(), ("must be " + std::to_string(size)).c_str());
     detail::require_finite_entries(offset, "output_map.offset");
     detail::require_finite_entries(scale, "output_map.scale");
     for (int i = 0; i < size; ++i) {
+      const std::string anchor_field = "output_map.anchor[" + std::to_string(i) + "]";
       detail::require(scale(i) != 0, ("output_map.scale[" + std::to_string(i) + "]").c_str(),
                       scale(i), "must be non-zero");
+      detail::require(anchor[i] >= -1 && anchor[i] < Observation::RowsAtCompileTime,
+                      anchor_field.c_str(), anchor[i],
+                      "must be -1 or an observation feature (0-9)");
+      detail::require(!(exponential[i] && anchor[i] >= 0), anchor_field.c_str(), anchor[i],
+                      "an exponential entry cannot be anchored");
     }
   }
 };
@@ -122,10 +197,15 @@ class Policy {
   /// initialised from `seed`.
   static Policy create(LayoutKind layout, const Normalisation& normalisation, std::uint64_t seed,
                        std::vector<int> hidden = {128, 128, 128, 128}) {
+    return create(layout, normalisation, seed, OutputMap::paper(layout), std::move(hidden));
+  }
+  /// The same with output map `map`.
+  static Policy create(LayoutKind layout, const Normalisation& normalisation, std::uint64_t seed,
+                       OutputMap map, std::vector<int> hidden = {128, 128, 128, 128}) {
     std::vector<int> sizes{Observation::RowsAtCompileTime};
     sizes.insert(sizes.end(), hidden.begin(), hidden.end());
     sizes.push_back(decision_size(layout));
-    Policy p(layout, Mlp(sizes, 0.01), normalisation, OutputMap::defaults(layout));
+    Policy p(layout, Mlp(sizes, 0.01), normalisation, std::move(map));
     p.net_.initialise(seed);
     return p;
   }
@@ -154,16 +234,22 @@ class Policy {
 
   /// The decision vector for an (unnormalised) observation.
   Eigen::VectorXd decide(const Observation& o) const {
-    return map_.apply(net_.forward(norm_.apply(o)));
+    return map_.apply(net_.forward(norm_.apply(o)), o);
   }
   /// The decision vector, keeping the network's tape for `gradient`.
   Eigen::VectorXd decide(const Observation& o, Mlp::Tape& tape) const {
-    return map_.apply(net_.forward(norm_.apply(o), tape));
+    return map_.apply(net_.forward(norm_.apply(o), tape), o);
   }
+  /// The network's output at the point of `tape` (y, before the output map).
+  static const Eigen::VectorXd& output(const Mlp::Tape& tape) { return tape.pre.back(); }
   /// dR/dtheta from dR/dz at the point of `tape`: the chain rule through the output map
-  /// (`dz/dy = scale`) and the network.
+  /// (`dz/dy`) and the network.
   Eigen::VectorXd gradient(const Mlp::Tape& tape, const Eigen::VectorXd& dr_dz) const {
-    return net_.vjp(tape, dr_dz.cwiseProduct(map_.scale));
+    return net_.vjp(tape, dr_dz.cwiseProduct(map_.derivative(output(tape))));
+  }
+  /// dR/dtheta from dR/dy, the reward's gradient with respect to the network's output.
+  Eigen::VectorXd output_gradient(const Mlp::Tape& tape, const Eigen::VectorXd& dr_dy) const {
+    return net_.vjp(tape, dr_dy);
   }
 
  private:

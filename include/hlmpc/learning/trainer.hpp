@@ -1,7 +1,7 @@
 /// @file
 /// Episodic finite-difference policy-gradient training through the closed-loop MPC (Algorithm 1,
-/// Eq. 11-12): per update, a sampled scenario, the nominal rollout and one perturbed rollout per
-/// entry of z, all on the same scenario, in parallel threads.
+/// Eq. 11-12): per update, sampled scenarios, the nominal rollout and perturbed rollouts on each
+/// (one per entry of z as in the paper, or antithetic random directions), in parallel threads.
 #pragma once
 
 #include <cstdint>
@@ -18,25 +18,63 @@
 
 namespace hlmpc {
 
-/// Options of the trainer; the defaults reproduce the paper.
+/// How the trainer estimates dR/dz (or dR/dy).
+enum class GradientEstimator {
+  coordinate,  ///< Eq. 12: one perturbation `eps_j e_j` per entry (two with central differences)
+  antithetic   ///< `directions` random Gaussian directions, each evaluated at +sigma and -sigma
+};
+
+/// Where the perturbations are applied.
+enum class PerturbationSpace {
+  decision,  ///< to z itself (the paper: unit steps in z's own units)
+  output     ///< to the network's output y, i.e. in each entry's natural scale (the output map's)
+};
+
+/// Options of the trainer. The defaults are the paper's update (`paper()`); `hlmpc_default()` is
+/// the stronger learner that hlmpc-train uses by default (docs/learning.md, docs/results.md).
 struct TrainerOptions {
-  std::uint64_t seed = 1;            ///< names every scenario and perturbation of the run
-  int threads = 0;                   ///< rollout threads; 0: one per hardware thread
-  bool central_differences = false;  ///< (R(z + e) - R(z - e)) / 2e instead of Eq. 12
+  std::uint64_t seed = 1;  ///< names every scenario and perturbation of the run
+  int threads = 0;         ///< rollout threads; 0: one per hardware thread
+  GradientEstimator estimator = GradientEstimator::coordinate;  ///< how dR/dz is estimated
+  PerturbationSpace space = PerturbationSpace::decision;        ///< where it perturbs
+  bool central_differences = false;  ///< coordinate: (R(z + e) - R(z - e)) / 2e instead of Eq. 12
+  int directions = 4;                ///< antithetic: direction pairs per scenario
   int scenarios_per_update = 1;      ///< gradient averaged over this many scenarios
-  double perturbation_std = 1.0;     ///< eps_j ~ N(0, perturbation_std^2)
+  double perturbation_std = 1.0;     ///< coordinate: eps_j ~ N(0, std^2); antithetic: sigma
+  /// Replace the rewards of an update's rollouts by their centred ranks (over all of the
+  /// update's rollouts) before differencing.
+  bool rank_shaping = false;
   /// When the reward needs no episode (R_DV), still run the nominal rollout, for the log's
   /// outcome (the perturbed ones are skipped: they cannot change the reward).
   bool nominal_rollout_always = true;
   EpisodeOptions episode;  ///< per-rollout options
+
+  /// Spec §5's update exactly: one scenario, 13 one-sided perturbations eps_j ~ N(0, 1) of z.
+  static TrainerOptions paper() { return {}; }
+
+  /// hlmpc's default: 8 scenarios per update, 3 antithetic direction pairs each in the network's
+  /// output space (sigma 0.5, the output map's natural scale), rewards shaped by centred ranks.
+  static TrainerOptions hlmpc_default() {
+    TrainerOptions o;
+    o.estimator = GradientEstimator::antithetic;
+    o.space = PerturbationSpace::output;
+    o.directions = 3;
+    o.scenarios_per_update = 8;
+    o.perturbation_std = 0.5;
+    o.rank_shaping = true;
+    return o;
+  }
 
   /// Throws hlmpc::invalid_argument naming the first bad field.
   void validate() const {
     detail::require(threads >= 0, "threads", threads, "must be non-negative");
     detail::require(scenarios_per_update >= 1, "scenarios_per_update", scenarios_per_update,
                     "must be at least 1");
+    detail::require(directions >= 1, "directions", directions, "must be at least 1");
     detail::require(std::isfinite(perturbation_std) && perturbation_std > 0, "perturbation_std",
                     perturbation_std, "must be positive");
+    detail::require(!(central_differences && estimator == GradientEstimator::antithetic),
+                    "central_differences", 1, "applies to the coordinate estimator only");
   }
 };
 
@@ -79,12 +117,16 @@ class Trainer {
     rec.stage = stage_index;
     const int n = decision_size(policy.layout());
     const int k_count = options_.scenarios_per_update;
+    const bool in_output = options_.space == PerturbationSpace::output;
+    const bool antithetic = options_.estimator == GradientEstimator::antithetic;
     struct Sample {
       std::uint64_t seed;
       Observation obs;
       Mlp::Tape tape;
-      Eigen::VectorXd z, eps;
-      std::vector<Eigen::VectorXd> points;
+      Eigen::VectorXd eps;                     // coordinate: the step sizes
+      Eigen::MatrixXd directions;              // antithetic: the directions
+      std::vector<Eigen::VectorXd> perturbed;  // the points, in the perturbed space
+      std::vector<Eigen::VectorXd> points;     // the same points as decision vectors
     };
     std::vector<Sample> samples(k_count);
     struct Task {
@@ -97,10 +139,19 @@ class Trainer {
       s.seed = scenario_seed(u, k);
       const Sc sc(stage.scenario, s.seed);
       s.obs = observe(sc, sc.ego_start());
-      s.z = policy.decide(s.obs, s.tape);
+      const Eigen::VectorXd z = policy.decide(s.obs, s.tape);
+      const Eigen::VectorXd base = in_output ? Policy::output(s.tape) : z;
       Random r(derive_seed(derive_seed(options_.seed, static_cast<std::uint64_t>(u)), 2 * k + 1));
-      s.eps = perturbation_sizes(n, r, options_.perturbation_std);
-      s.points = finite_difference_points(s.z, s.eps, options_.central_differences);
+      if (antithetic) {
+        s.directions = random_directions(n, options_.directions, r);
+        s.perturbed = antithetic_points(base, s.directions, options_.perturbation_std);
+      } else {
+        s.eps = perturbation_sizes(n, r, options_.perturbation_std);
+        s.perturbed = finite_difference_points(base, s.eps, options_.central_differences);
+      }
+      for (const auto& p : s.perturbed) {
+        s.points.push_back(in_output ? policy.output_map().apply(p, s.obs) : p);
+      }
       // Without an episode in the reward, perturbed rollouts cannot change it: run the nominal
       // one only (for the log).
       const int rollouts = stage.reward.needs_episode        ? static_cast<int>(s.points.size())
@@ -115,29 +166,37 @@ class Trainer {
     });
     rec.rollouts = static_cast<int>(tasks.size());
 
-    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(policy.network().parameters().size());
+    // Rewards of every point of every sample, in order.
+    std::vector<std::vector<double>> rewards(k_count);
     std::size_t task = 0;
     double reward_sum = 0;
     const Eigen::Vector2d bounds = lateral_bounds(stage);
     for (int k = 0; k < k_count; ++k) {
       const Sample& s = samples[k];
-      std::vector<double> rewards;
       for (std::size_t p = 0; p < s.points.size(); ++p) {
         const bool have = task < tasks.size() && tasks[task].sample == k &&
                           tasks[task].point == static_cast<int>(p);
         const RewardContext::EpisodeSummary* ep = have ? &summaries[task] : nullptr;
         if (have) ++task;
         const RewardContext ctx{s.points[p], policy.layout(), s.obs, bounds, ep};
-        rewards.push_back(stage.reward.evaluate(ctx));
+        rewards[k].push_back(stage.reward.evaluate(ctx));
         if (p == 0 && k == 0 && ep != nullptr) rec.outcome = ep->outcome;
       }
-      reward_sum += rewards[0];
+      reward_sum += rewards[k][0];
+    }
+    if (options_.rank_shaping) rewards = shaped(rewards);
+
+    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(policy.network().parameters().size());
+    for (int k = 0; k < k_count; ++k) {
+      const Sample& s = samples[k];
       const Eigen::VectorXd g =
-          finite_difference_gradient(s.eps, rewards, options_.central_differences);
-      gradient += policy.gradient(s.tape, g) / k_count;
+          antithetic ? antithetic_gradient(s.directions, options_.perturbation_std, rewards[k])
+                     : finite_difference_gradient(s.eps, rewards[k], options_.central_differences);
+      gradient +=
+          (in_output ? policy.output_gradient(s.tape, g) : policy.gradient(s.tape, g)) / k_count;
     }
     rec.reward = reward_sum / k_count;
-    rec.z = samples[0].z;
+    rec.z = samples[0].points[0];
     rec.learning_rate = optimiser.learning_rate();
     rec.gradient_norm = optimiser.ascend(policy.network().parameters(), gradient);
     return rec;
@@ -149,6 +208,19 @@ class Trainer {
     MpcController<S> controller;
     explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
   };
+
+  // Centred ranks over all rewards of the update, returned in the same nesting.
+  static std::vector<std::vector<double>> shaped(const std::vector<std::vector<double>>& r) {
+    std::vector<double> flat;
+    for (const auto& v : r) flat.insert(flat.end(), v.begin(), v.end());
+    const std::vector<double> ranks = centred_ranks(flat);
+    std::vector<std::vector<double>> out(r.size());
+    std::size_t i = 0;
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      for (std::size_t p = 0; p < r[k].size(); ++p) out[k].push_back(ranks[i++]);
+    }
+    return out;
+  }
 
   Eigen::Vector2d lateral_bounds(const TrainingStage<Sc>& stage) const {
     return Sc(stage.scenario, 0).lateral_bounds();

@@ -1,0 +1,125 @@
+// hlmpc-search: for each scenario of an evaluation set, searches a decision vector z whose
+// closed-loop episode succeeds (cross-entropy method, hlmpc/learning/decision_search.hpp), and
+// reports per trial and in total whether one was found and after how many episodes. The
+// diagnostic for "is it my policy or my MPC?": a scenario the search solves and the policy does
+// not is the policy's failure.
+#include <nlohmann/json.hpp>
+
+#include <iostream>
+
+#include "hlmpc/io/atomic_file.hpp"
+#include "program_support.hpp"
+
+namespace {
+
+using namespace programs;
+
+struct SearchOptions {
+  CommonOptions common;
+  int trials = 100;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  hlmpc::DecisionSearchOptions search;
+  std::string json_path;
+};
+
+nlohmann::json summary(const SearchOptions& o, const std::vector<hlmpc::DecisionSearchResult>& r,
+                       double wall) {
+  int found = 0;
+  long episodes = 0, episodes_found = 0;
+  nlohmann::json per_trial = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    found += r[i].found;
+    episodes += r[i].episodes;
+    if (r[i].found) episodes_found += r[i].episodes;
+    nlohmann::json z = nlohmann::json::array();
+    for (Eigen::Index j = 0; j < r[i].z.size(); ++j) z.push_back(r[i].z(j));
+    per_trial.push_back({{"trial", i},
+                         {"seed", hlmpc::trial_seed(o.seed, static_cast<int>(i))},
+                         {"found", r[i].found},
+                         {"episodes", r[i].episodes},
+                         {"outcome", hlmpc::to_string(r[i].best_outcome)},
+                         {"reward", r[i].best_reward},
+                         {"z", z}});
+  }
+  const double n = std::max<std::size_t>(r.size(), 1);
+  return {
+      {"scenario", o.common.scenario},
+      {"sim", o.common.sim},
+      {"curriculum", o.common.curriculum},
+      {"solver", o.common.solver},
+      {"trials", r.size()},
+      {"seed", o.seed},
+      {"budget", o.search.budget},
+      {"population", o.search.population},
+      {"found", found / n},
+      {"found_count", found},
+      {"mean_episodes", episodes / n},
+      {"mean_episodes_when_found",
+       found > 0 ? nlohmann::json(static_cast<double>(episodes_found) / found) : nlohmann::json()},
+      {"episodes", episodes},
+      {"wall_time_s", wall},
+      {"per_trial", per_trial}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Search, for each scenario of an evaluation set, a decision z whose episode succeeds."};
+  SearchOptions o;
+  app.add_option("--trials", o.trials, "number of scenarios (those of hlmpc-eval --seed S)")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "evaluation seed (trial i plays scenario trial_seed(seed, i))")
+      ->capture_default_str();
+  app.add_option("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
+      ->check(CLI::IsMember({"paper", "reference"}))
+      ->capture_default_str();
+  add_simulator_options(app, o.common.sim, o.common.road);
+  app.add_option("--curriculum", o.common.curriculum, "scenario setting 1, 2 or 3")
+      ->check(CLI::Range(1, 3))
+      ->capture_default_str();
+  app.add_option("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  add_solver_option(app, o.common);
+  app.add_option("--budget", o.search.budget, "episodes per scenario at most")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--population", o.search.population, "episodes per generation")
+      ->check(CLI::Range(2, 100000))
+      ->capture_default_str();
+  app.add_option("--threads", o.threads, "worker threads (0: one per hardware thread)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--json", o.json_path, "write the summary and the per-trial results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return with_scenario(o.common, [&](auto* tag, const auto& settings) {
+      using Sc = std::remove_pointer_t<decltype(tag)>;
+      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      ProgressLine progress("scenarios", "scenarios");
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto results = with_solver(o.common, problem, [&](const auto& solver) {
+        return hlmpc::search_decisions<hlmpc::AugmentedLayout, Sc>(
+            settings, solver, hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), o.search,
+            o.trials, o.seed, threads_for(o.common.sim, o.threads),
+            [&](int done, int total) { progress.update(done, total); });
+      });
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const nlohmann::json j = summary(o, results, wall);
+      std::printf(
+          "found a successful z for %d of %zu scenarios (%.1f %%), %.1f episodes per "
+          "scenario on average, budget %d; %.1f s wall\n",
+          j["found_count"].get<int>(), results.size(), 100 * j["found"].get<double>(),
+          j["mean_episodes"].get<double>(), o.search.budget, wall);
+      if (!o.json_path.empty()) hlmpc::write_file_atomically(o.json_path, j.dump(2) + "\n");
+      return 0;
+    });
+  } catch (const std::exception& e) {
+    std::cerr << "hlmpc-search: " << e.what() << "\n";
+    return 2;
+  }
+}
