@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "hlmpc/io/atomic_file.hpp"
@@ -21,6 +22,7 @@ struct EvalOptions {
   int threads = 0;
   std::string json_path;
   std::string csv_dir;
+  std::optional<double> flow_speed_std;
 };
 
 nlohmann::json summary(const EvalOptions& o, const hlmpc::Evaluation& ev) {
@@ -33,6 +35,7 @@ nlohmann::json summary(const EvalOptions& o, const hlmpc::Evaluation& ev) {
   j["solver"] = o.common.solver;
   if (o.common.sim == "sumo") j["road"] = o.common.road;
   j["curriculum"] = o.common.curriculum;
+  if (o.flow_speed_std) j["flow_speed_std"] = *o.flow_speed_std;
   j["trials"] = ev.trials.size();
   j["seed"] = o.seed;
   j["success"] = ev.rate(Outcome::success);
@@ -108,11 +111,24 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", o.json_path, "write the summary as JSON to this file");
   app.add_option("--csv", o.csv_dir, "write DIR/trials.csv (one row per trial)");
+  app.add_option_function<double>(
+         "--flow-speed-std", [&o](double v) { o.flow_speed_std = v; },
+         "paper scenario: the flow's (and the gap's) speed std instead of the curriculum's (a "
+         "diagnostic: how much of the failures the gap's speed changes cause)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     if (!o.csv_dir.empty()) std::filesystem::create_directories(o.csv_dir);
-    return with_scenario(o.common, [&](auto* tag, const auto& settings) {
+    return with_scenario(o.common, [&](auto* tag, const auto& curriculum_settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
+      auto settings = curriculum_settings;
+      if (o.flow_speed_std) {
+        if constexpr (requires { settings.flow_speed_std; }) {
+          settings.flow_speed_std = *o.flow_speed_std;
+        } else {
+          throw std::invalid_argument("--flow-speed-std applies to the paper scenario only");
+        }
+      }
       const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
       hlmpc::EvaluationOptions eo;
       eo.trials = o.trials;

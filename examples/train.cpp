@@ -152,6 +152,8 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
           {"perturbation_std", t.perturbation_std},
           {"rank_shaping", t.rank_shaping},
           {"output_map", p.relative_output_map ? "relative" : "paper"},
+          {"learning_rate", p.adam.learning_rate},
+          {"decay_every", p.adam.decay_every},
           {"scenario", o.scenario},
           {"sim", o.sim},
           {"road", o.road},
