@@ -416,6 +416,13 @@ TEST_CASE("policy files keep the relative output map, and version-1 files still 
   const hlmpc::PolicyFile v1 = hlmpc::parse_policy(j.dump());
   CHECK(v1.policy.output_map().affine());
   CHECK(v1.policy.decide(o) == affine.decide(o));
+  // An anchor past int's range is rejected, not truncated into a valid feature.
+  auto wide = nlohmann::json::parse(text);
+  wide.erase("checksum");
+  wide["output_map"]["anchor"][0] = 4294967300LL;
+  wide["checksum"] = hlmpc::detail::fnv1a_hex(wide.dump());
+  CHECK_THROWS_WITH_AS(hlmpc::parse_policy(wide.dump()), doctest::Contains("output_map.anchor[0]"),
+                       hlmpc::invalid_argument);
   // A version-2 file without them is incomplete.
   j["version"] = 2;
   j.erase("checksum");

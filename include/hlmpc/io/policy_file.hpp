@@ -202,7 +202,12 @@ inline PolicyFile parse_policy(std::string_view text, const std::string& source 
       }
       for (int i = 0; i < nz; ++i) {
         const std::string index = std::to_string(i);
-        m.anchor[i] = static_cast<int>(r.integer(anchor[i], "output_map.anchor[" + index + "]"));
+        const long a = r.integer(anchor[i], "output_map.anchor[" + index + "]");
+        if (a < -1 || a >= Observation::RowsAtCompileTime) {
+          r.fail("output_map.anchor[" + index + "]",
+                 std::to_string(a) + " is not -1 or an observation feature (0-9)");
+        }
+        m.anchor[i] = static_cast<int>(a);
         if (!exponential[i].is_boolean()) {
           r.fail("output_map.exponential[" + index + "]", "must be a boolean");
         }
