@@ -14,7 +14,7 @@ target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
 # The closed-loop programs: command line (CLI11) and JSON output.
-foreach(program eval episode train stress search)
+foreach(program eval episode train stress search policy)
   add_executable(hlmpc-${program} ${program}.cpp)
   target_link_libraries(hlmpc-${program} PRIVATE hlmpc::hlmpc CLI11::CLI11
                                                  nlohmann_json::nlohmann_json hlmpc_warnings)
@@ -22,3 +22,20 @@ foreach(program eval episode train stress search)
     target_link_libraries(hlmpc-${program} PRIVATE hlmpc_sumo)
   endif()
 endforeach()
+
+# The data the programs find beside their bin/ directory (programs/program_files.hpp): the
+# shipped policies and the plotting scripts, copied into the build tree and installed alike.
+file(GLOB hlmpc_shipped_policies CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/policies/*.json)
+file(GLOB hlmpc_plot_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/plot_*.py)
+foreach(file ${hlmpc_shipped_policies})
+  get_filename_component(name ${file} NAME)
+  configure_file(${file} ${PROJECT_BINARY_DIR}/share/hlmpc/policies/${name} COPYONLY)
+endforeach()
+foreach(file ${hlmpc_plot_scripts})
+  get_filename_component(name ${file} NAME)
+  configure_file(${file} ${PROJECT_BINARY_DIR}/share/hlmpc/scripts/${name} COPYONLY)
+endforeach()
+install(TARGETS hlmpc-solve hlmpc-eval hlmpc-episode hlmpc-train hlmpc-stress hlmpc-search
+                hlmpc-policy RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${hlmpc_shipped_policies} DESTINATION ${CMAKE_INSTALL_DATADIR}/hlmpc/policies)
+install(FILES ${hlmpc_plot_scripts} DESTINATION ${CMAKE_INSTALL_DATADIR}/hlmpc/scripts)

@@ -7,9 +7,18 @@
 #include <string>
 #include <vector>
 
+#include "demo_arguments.hpp"
 #include "hlmpc/hlmpc.hpp"
 
-int main() {
+int main(int argc, char** argv) {
+  if (const int rc = programs::demo_arguments(
+          argc, argv,
+          "A receding-horizon lane change towards a moving gap, solved by the structured MPC every "
+          "0.1 s; the first instance also by NLopt SLSQP.",
+          "hlmpc-closed-loop");
+      rc >= 0) {
+    return rc;
+  }
   using Car = hlmpc::DynamicBicycle;
   const hlmpc::MpcProblem<Car> problem;
   hlmpc::StructuredSolver<Car> solver(problem);

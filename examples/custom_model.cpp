@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <string>
 
+#include "demo_arguments.hpp"
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/testing/check_model.hpp"
 
@@ -39,7 +40,14 @@ struct Unicycle {
 
 static_assert(hlmpc::VehicleModel<Unicycle>);
 
-int main() {
+int main(int argc, char** argv) {
+  if (const int rc = programs::demo_arguments(
+          argc, argv,
+          "A vehicle model written in user code (a unicycle), checked and used by the MPC as is.",
+          "hlmpc-custom-model");
+      rc >= 0) {
+    return rc;
+  }
   const Unicycle model;
   // The same checks the library runs on its own models.
   const Eigen::Vector4d x_check(1, 2, 0.3, 5);

@@ -80,9 +80,14 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--out", out, "output directory (created)")->required();
+  bool plot = false;
+  app.add_flag("--plot", plot,
+               "also draw DIR/keyframes.png and DIR/profiles.png (needs Python with matplotlib)");
+  app.footer(
+      "Example: hlmpc-episode --method mpc-crl --seed 2026 --trial 0 --out episode --plot\n");
   CLI11_PARSE(app, argc, argv);
   try {
-    std::filesystem::create_directories(out);
+    prepare_output_directory(out, "--out");
     return with_scenario(o, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
       const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
@@ -140,7 +145,9 @@ int main(int argc, char** argv) {
           "%s, %s after %.1f s (%d steps, %d fallback); wrote %s/{episode,plan,traffic}.csv\n",
           display_name(o.method).c_str(), std::string(hlmpc::to_string(ep.outcome)).c_str(),
           ep.duration, ep.steps, ep.fallback_steps, out.c_str());
-      std::printf("plot: python3 scripts/plot_episode.py %s\n", out.c_str());
+      if (plot) return run_plot_script("plot_episode.py", {out}) ? 0 : 3;
+      std::printf("plot: /usr/bin/python3 scripts/plot_episode.py %s (or run with --plot)\n",
+                  out.c_str());
       return 0;
     });
   } catch (const std::exception& e) {

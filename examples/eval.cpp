@@ -22,6 +22,7 @@ struct EvalOptions {
   int threads = 0;
   std::string json_path;
   std::string csv_dir;
+  std::string plot_dir;
   std::optional<double> flow_speed_std;
 };
 
@@ -75,6 +76,15 @@ std::string trials_csv(const hlmpc::Evaluation& ev) {
   return out.str();
 }
 
+// Every closed-loop solve time of the evaluation, in ms, for the solve-time plot.
+std::string solve_times_csv(const hlmpc::Evaluation& ev) {
+  std::string out = "solve_ms\n";
+  for (const auto& t : ev.trials) {
+    for (double s : t.solve_times) out += cell(1e3 * s) + "\n";
+  }
+  return out;
+}
+
 void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
   using hlmpc::Outcome;
   const auto ci = ev.ci95(Outcome::success);
@@ -111,14 +121,22 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", o.json_path, "write the summary as JSON to this file");
   app.add_option("--csv", o.csv_dir, "write DIR/trials.csv (one row per trial)");
+  app.add_option("--plot", o.plot_dir,
+                 "write DIR/summary.json, DIR/solve_ms.csv and their plots DIR/outcomes.png and "
+                 "DIR/solve_times.png (needs Python with matplotlib)");
   app.add_option_function<double>(
          "--flow-speed-std", [&o](double v) { o.flow_speed_std = v; },
          "paper scenario: the flow's (and the gap's) speed std instead of the curriculum's (a "
          "diagnostic: how much of the failures the gap's speed changes cause)")
       ->check(CLI::NonNegativeNumber);
+  app.footer(
+      "Example: hlmpc-eval --method mpc-crl --trials 100 --seed 2026 --json crl.json --plot "
+      "plots/crl\n");
   CLI11_PARSE(app, argc, argv);
   try {
-    if (!o.csv_dir.empty()) std::filesystem::create_directories(o.csv_dir);
+    prepare_output_file(o.json_path, "--json");
+    prepare_output_directory(o.csv_dir, "--csv");
+    prepare_output_directory(o.plot_dir, "--plot");
     return with_scenario(o.common, [&](auto* tag, const auto& curriculum_settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
       auto settings = curriculum_settings;
@@ -148,6 +166,12 @@ int main(int argc, char** argv) {
       if (!o.csv_dir.empty()) {
         hlmpc::write_file_atomically(std::filesystem::path(o.csv_dir) / "trials.csv",
                                      trials_csv(ev));
+      }
+      if (!o.plot_dir.empty()) {
+        const std::filesystem::path dir(o.plot_dir);
+        hlmpc::write_file_atomically(dir / "summary.json", summary(o, ev).dump(2) + "\n");
+        hlmpc::write_file_atomically(dir / "solve_ms.csv", solve_times_csv(ev));
+        if (!run_plot_script("plot_eval.py", {o.plot_dir})) return 3;
       }
       return 0;
     });

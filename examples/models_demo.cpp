@@ -1,9 +1,17 @@
 // Steps the dynamic and kinematic bicycle through a 2 s left turn and prints both trajectories.
 #include <cstdio>
 
+#include "demo_arguments.hpp"
 #include "hlmpc/hlmpc.hpp"
 
-int main() {
+int main(int argc, char** argv) {
+  if (const int rc = programs::demo_arguments(
+          argc, argv,
+          "Steps the dynamic and kinematic bicycle through a 2 s left turn; prints both as CSV.",
+          "hlmpc-models-demo > turn.csv");
+      rc >= 0) {
+    return rc;
+  }
   const hlmpc::DynamicBicycle dynamic;
   const hlmpc::KinematicBicycle kinematic;
   hlmpc::DynamicBicycle::StateVector x;

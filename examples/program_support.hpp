@@ -12,6 +12,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
+#include "program_files.hpp"
 #if HLMPC_HAVE_SUMO
 #include "hlmpc/sumo/sumo_scenario.hpp"
 #endif
@@ -30,6 +31,14 @@ inline const std::map<std::string, Method>& method_names() {
                                                    {"mpc-rl", Method::rl},
                                                    {"mpc-se3-crl", Method::se3_crl}};
   return names;
+}
+
+/// The method's command-line name ("mpc-crl", ...).
+inline std::string command_name(Method m) {
+  for (const auto& [name, method] : method_names()) {
+    if (method == m) return name;
+  }
+  return "?";
 }
 
 inline std::string display_name(Method m) {
@@ -108,7 +117,9 @@ inline void add_common_options(CLI::App& app, CommonOptions& o) {
          "mpc-he, mpc-crl, mpc-rl or mpc-se3-crl")
       ->required()
       ->check(CLI::IsMember({"mpc-he", "mpc-crl", "mpc-rl", "mpc-se3-crl"}));
-  app.add_option("--policy", o.policy, "policy file (needed by the learned methods)");
+  app.add_option("--policy", o.policy,
+                 "a learned method's policy file (default: the shipped policy, "
+                 "share/hlmpc/policies/METHOD.json)");
   app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
       ->check(CLI::IsMember({"paper", "reference"}))
       ->capture_default_str();
@@ -138,14 +149,18 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
     expert.state_weight = mpc.state_weight;
     return f(expert);
   }
-  if (o.policy.empty()) {
-    throw std::invalid_argument("--method " + name +
-                                " needs --policy FILE (a policy trained by hlmpc-train)");
+  std::string path = o.policy;
+  if (path.empty()) {
+    path = shipped_policy(command_name(o.method)).string();
+    std::fprintf(stderr, "%s: no --policy given, using the shipped policy %s\n", name.c_str(),
+                 path.c_str());
+  } else {
+    check_input_file(path, "--policy");
   }
-  const hlmpc::PolicyFile file = hlmpc::load_policy(o.policy);
+  const hlmpc::PolicyFile file = hlmpc::load_policy(path);
   if (file.policy.layout() != layout_of(o.method)) {
     throw std::invalid_argument(
-        "--policy " + o.policy + " has the " + std::string(hlmpc::to_string(file.policy.layout())) +
+        "--policy " + path + " has the " + std::string(hlmpc::to_string(file.policy.layout())) +
         " layout, but " + name + " needs " + std::string(hlmpc::to_string(layout_of(o.method))));
   }
   if (layout_of(o.method) == hlmpc::LayoutKind::se3) {

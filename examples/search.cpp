@@ -94,8 +94,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   app.add_option("--json", o.json_path, "write the summary and the per-trial results as JSON");
+  app.footer("Example: hlmpc-search --trials 100 --seed 2026 --json search.json\n");
   CLI11_PARSE(app, argc, argv);
   try {
+    prepare_output_file(o.json_path, "--json");
     return with_scenario(o.common, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
       const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));

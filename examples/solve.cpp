@@ -7,6 +7,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/json_instance.hpp"
+#include "program_files.hpp"
 #ifdef HLMPC_HAVE_IPOPT
 #include "hlmpc/solvers/ipopt_solver.hpp"
 #endif
@@ -57,9 +58,10 @@ int main(int argc, char** argv) {
   std::string solver_override;
   app.add_option("input", input, "JSON file with one instance or an array of them, or - for stdin")
       ->required();
-  app.add_option(
-      "--solver", solver_override,
-      "solver for every instance: structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
+  app.add_option("--solver", solver_override,
+                 "solver for every instance (default: the instance's \"solver\", else active-set): "
+                 "structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
+  app.footer("Example: hlmpc-solve --solver active-set tests/data/instance.json\n");
   CLI11_PARSE(app, argc, argv);
   try {
     nlohmann::json doc;
@@ -67,6 +69,11 @@ int main(int argc, char** argv) {
       if (input == "-") {
         doc = nlohmann::json::parse(std::cin);
       } else {
+        try {
+          programs::check_input_file(input, "input");
+        } catch (const std::invalid_argument& e) {
+          throw hlmpc::invalid_argument(e.what());
+        }
         std::ifstream file(input);
         if (!file) throw hlmpc::invalid_argument("input = \"" + input + "\": cannot open the file");
         doc = nlohmann::json::parse(file);

@@ -70,18 +70,25 @@ int main(int argc, char** argv) {
   int instances = 10000, episodes = 1000, threads = 0, max_iterations = 200;
   std::uint64_t seed = 1;
   std::string json_path;
-  app.add_option("--instances", instances, "random MPC instances")->check(CLI::Range(0, 100000000));
+  app.add_option("--instances", instances, "random MPC instances")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
   app.add_option("--episodes", episodes, "closed-loop episodes with random z")
-      ->check(CLI::Range(0, 10000000));
+      ->check(CLI::Range(0, 10000000))
+      ->capture_default_str();
   app.add_option("--seed", seed, "seed")->capture_default_str();
   app.add_option("--threads", threads, "threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024));
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
   app.add_option("--max-iterations", max_iterations, "MPC iteration cap")
-      ->check(CLI::Range(1, 100000));
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the counts as JSON");
+  app.footer("Example: hlmpc-stress --instances 1000 --episodes 50 --json stress.json\n");
   CLI11_PARSE(app, argc, argv);
   if (threads == 0) threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   try {
+    programs::prepare_output_file(json_path, "--json");
     const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
     const hlmpc::MpcProblem<Car> problem(
         Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(settings));

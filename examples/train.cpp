@@ -35,6 +35,7 @@ struct TrainOptions {
   std::string out;
   int checkpoint_every = 10;
   int max_iterations = 200;
+  bool plot = false;
   // Overrides of the preset (unset: the preset's value).
   std::optional<bool> central;
   std::optional<int> scenarios_per_update;
@@ -206,7 +207,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   const hlmpc::LayoutKind layout = layout_of(o.method);
   const int nz = hlmpc::decision_size(layout);
   const fs::path out(o.out);
-  fs::create_directories(out);
+  prepare_output_directory(o.out, "--out");
 
   std::optional<hlmpc::PolicyFile> state;
   long start = 0;
@@ -214,7 +215,12 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   double wall_offset = 0;
   if (!o.resume.empty()) {
     const fs::path dir(o.resume);
+    check_input_file((dir / "checkpoint.json").string(), "--resume");
     state.emplace(hlmpc::load_policy(dir / "checkpoint.json"));
+    if (!state->has_optimiser) {
+      throw std::invalid_argument("--resume " + o.resume +
+                                  ": checkpoint.json has no optimiser state to continue from");
+    }
     const nlohmann::json expected = training_json(o, preset, updates, names, 0);
     for (const auto& [key, value] : expected.items()) {
       if (key == "updates_done" || key == "stage_names") continue;
@@ -237,6 +243,10 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
                                   " layout, but " + display_name(o.method) + " needs " +
                                   std::string(hlmpc::to_string(layout)));
     }
+    if (!state->has_optimiser) {  // a shipped policy: a fresh optimiser
+      state->optimiser = hlmpc::Adam(state->policy.network().parameters().size(), preset.adam);
+      state->has_optimiser = true;
+    }
     std::fprintf(stderr, "fine-tuning %s in SUMO for %ld updates\n", from.c_str(),
                  curriculum.total_updates());
   } else {
@@ -255,12 +265,16 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   to.threads = threads_for(o.sim, o.threads);
   hlmpc::Trainer<Sc, S> trainer(S(problem, solver_settings), to);
 
+  bool plot_ok = true;
   auto save = [&](long done) {
     std::string csv = csv_header(nz);
     for (const auto& r : rows) csv += r;
     hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
     state->training = training_json(o, preset, updates, names, done);
     hlmpc::save_policy(out / "checkpoint.json", *state);
+    if (o.plot)
+      plot_ok =
+          run_plot_script("plot_training.py", {"--out", (out / "rewards.png").string(), o.out});
   };
 
   const long total = curriculum.total_updates();
@@ -294,6 +308,11 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   hlmpc::save_policy(out / "policy.json", *state);
   std::printf("%s: %ld updates, final smoothed reward %.2f; wrote %s/policy.json\n",
               display_name(o.method).c_str(), total, smoothed, o.out.c_str());
+  if (o.plot) return plot_ok ? 0 : 3;
+  std::printf(
+      "plot: /usr/bin/python3 scripts/plot_training.py --out %s/rewards.png %s (or run "
+      "with --plot)\n",
+      o.out.c_str(), o.out.c_str());
   return 0;
 }
 
@@ -313,7 +332,8 @@ int main(int argc, char** argv) {
                  "updates per stage: a,b,c for mpc-crl and mpc-se3-crl, n for mpc-rl (hlmpc: "
                  "20,60,120 and 200; paper: 100,100,100 and 300)");
   app.add_option("--threads", o.threads, "rollout threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024));
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
   app.add_option("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
   app.add_option("--out", o.out, "output directory (default: the --resume directory)");
   app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
@@ -377,6 +397,10 @@ int main(int argc, char** argv) {
          "--decay-every", [&o](int v) { o.decay_every = v; },
          "learning rate x 0.96 every this many updates (paper 32, hlmpc 10)")
       ->check(CLI::Range(1, 1000000));
+  app.add_flag("--plot", o.plot,
+               "draw the reward curves (Fig. 2) into DIR/rewards.png at each checkpoint and at "
+               "the end (needs Python with matplotlib)");
+  app.footer("Example: hlmpc-train --method mpc-crl --seed 1 --out runs/crl --plot\n");
   CLI11_PARSE(app, argc, argv);
   if (o.sim == "sumo") {
     if (o.resume.empty()) {

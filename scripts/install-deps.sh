@@ -1,14 +1,20 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages hlmpc needs that are not installed yet (uses sudo when not root).
+#   install-deps.sh          everything: tests, benchmarks, IPOPT, SUMO, sanitizers, fuzzers, docs
+#   install-deps.sh --main   what scripts/run-main.sh needs: the compiler, the core libraries,
+#                            the programs' CLI11 and JSON, and matplotlib for the plots
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev libnlopt-cxx-dev libnlopt-dev
-  doctest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-  coinor-libipopt-dev doxygen python3 python3-matplotlib
-  clang libclang-rt-14-dev
-  sumo
+  libcli11-dev nlohmann-json3-dev python3 python3-matplotlib
 )
+case "${1:-}" in
+  --main) ;;
+  "") packages+=(doctest-dev libbenchmark-dev coinor-libipopt-dev doxygen
+                 clang libclang-rt-14-dev sumo) ;;
+  *) echo "install-deps.sh: unknown option '$1' (use --main or nothing)" >&2; exit 2 ;;
+esac
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 build=${HLMPC_BUILD_DIR:-build}
 jobs=${HLMPC_JOBS:-$(nproc)}
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release
+# Everything on (a build directory that scripts/run-main.sh configured has tests off).
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHLMPC_BUILD_TESTS=ON -DHLMPC_BUILD_EXAMPLES=ON \
+      -DHLMPC_BUILD_BENCHMARKS=ON
 cmake --build "$build" -j "$jobs"
 
 prefix="$(pwd)/$build/install-test"
@@ -19,7 +21,12 @@ cmake --build "$build/consumer" -j "$jobs" > /dev/null
 cmake -S examples/subdirectory_consumer -B "$build/subdirectory-consumer" > /dev/null
 cmake --build "$build/subdirectory-consumer" -j "$jobs" > /dev/null
 "$build/subdirectory-consumer/hlmpc-subdirectory-consumer"
+# The installed programs find the installed policies (share/hlmpc/policies) on their own.
+installed=$("$prefix/bin/hlmpc-eval" --method mpc-crl --trials 2 --threads 1 2>&1)
+grep -q "using the shipped policy $prefix/share/hlmpc/policies/mpc-crl.json" <<< "$installed" \
+  || { echo "the installed hlmpc-eval did not find the installed shipped policy:"; \
+       echo "$installed"; exit 1; }
 cmake --build "$build" --target docs > "$build/doxygen.log" 2>&1 || { cat "$build/doxygen.log"; exit 1; }
-echo "consumer builds (installed package, add_subdirectory) and API docs: ok"
+echo "consumer builds (installed package, add_subdirectory), installed programs and API docs: ok"
 
 ctest --test-dir "$build" --output-on-failure -j "$jobs"

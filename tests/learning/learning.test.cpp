@@ -548,3 +548,48 @@ TEST_CASE(
   };
   CHECK_THROWS_WITH_AS(search(), doctest::Contains("budget = 0"), hlmpc::invalid_argument);
 }
+
+TEST_CASE("policy files without the optimiser state: smaller, same decisions, clear load errors") {
+  namespace fs = std::filesystem;
+  const hlmpc::Normalisation n = hlmpc::Normalisation::of<hlmpc::LaneChangeScenario>(
+      hlmpc::LaneChangeSettings::curriculum(3), 200);
+  const hlmpc::Policy p =
+      hlmpc::Policy::create(hlmpc::LayoutKind::augmented, n, 4,
+                            hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), {16, 16});
+  hlmpc::Adam adam(p.network().parameters().size());
+  adam.steps = 7;
+  adam.m.setRandom();  // full-precision numbers, like a trained state
+  adam.v = adam.m.cwiseAbs();
+  const hlmpc::PolicyFile full{p, adam, nlohmann::json{{"seed", 1}}};
+  hlmpc::PolicyFile bare = full;
+  bare.has_optimiser = false;
+  const std::string with = hlmpc::policy_to_text(full), without = hlmpc::policy_to_text(bare);
+  CHECK(without.size() < with.size() / 2);
+  CHECK(nlohmann::json::parse(without).count("optimiser") == 0);
+  const hlmpc::PolicyFile back = hlmpc::parse_policy(without);
+  CHECK_FALSE(back.has_optimiser);
+  CHECK(back.optimiser.steps == 0);
+  CHECK((back.optimiser.m.array() == 0).all());
+  CHECK(back.training == full.training);
+  CHECK(back.policy.network().parameters() == p.network().parameters());
+  hlmpc::LaneChangeScenario sc(hlmpc::LaneChangeSettings::curriculum(3), 9);
+  const hlmpc::Observation o = hlmpc::observe(sc, sc.ego_start());
+  CHECK(back.policy.decide(o) == p.decide(o));
+  const hlmpc::PolicyFile kept = hlmpc::parse_policy(with);
+  CHECK(kept.has_optimiser);
+  CHECK(kept.optimiser.steps == 7);
+
+  // Paths that are not a policy file say what they are.
+  const fs::path dir = fs::temp_directory_path() / "hlmpc_policy_paths_test";
+  fs::create_directories(dir);
+  std::ofstream(dir / "empty.json").close();
+  CHECK_THROWS_WITH_AS(hlmpc::load_policy(dir), doctest::Contains("is a directory"),
+                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(hlmpc::load_policy(dir / "empty.json"), doctest::Contains("is empty"),
+                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(hlmpc::load_policy(dir / "missing.json"),
+                       doctest::Contains("does not exist"), std::runtime_error);
+  hlmpc::save_policy_without_optimiser(dir / "bare.json", full);
+  CHECK_FALSE(hlmpc::load_policy(dir / "bare.json").has_optimiser);
+  fs::remove_all(dir);
+}

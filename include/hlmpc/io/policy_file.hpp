@@ -1,8 +1,8 @@
 /// @file
 /// Policy files: a versioned JSON document holding a policy (layout, architecture,
-/// normalisation, output map, parameters), its optimiser state and its training progress, with a
-/// checksum. Written atomically; loading checks every field. Format: docs/learning.md. Needs
-/// nlohmann-json.
+/// normalisation, output map, parameters), its optimiser state (optional: a policy that is only
+/// evaluated or shipped needs none) and its training progress, with a checksum. Written
+/// atomically; loading checks every field. Format: docs/learning.md. Needs nlohmann-json.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -27,6 +27,9 @@ struct PolicyFile {
   Policy policy;                            ///< the policy
   Adam optimiser;                           ///< its optimiser state
   nlohmann::json training = nlohmann::json::object();  ///< training progress (free-form object)
+  /// Whether the file holds the optimiser state. Without it (a file to evaluate or ship, a third
+  /// of the size), `optimiser` is a fresh Adam with default settings.
+  bool has_optimiser = true;
 };
 
 namespace detail {
@@ -107,18 +110,20 @@ inline std::string policy_to_text(const PolicyFile& f) {
                      {"anchor", map.anchor},
                      {"exponential", map.exponential}};
   j["parameters"] = detail::to_array(net.parameters());
-  const AdamSettings& a = f.optimiser.settings;
-  j["optimiser"] = {{"name", "adam"},
-                    {"learning_rate", a.learning_rate},
-                    {"beta1", a.beta1},
-                    {"beta2", a.beta2},
-                    {"epsilon", a.epsilon},
-                    {"decay", a.decay},
-                    {"decay_every", a.decay_every},
-                    {"clip_norm", a.clip_norm},
-                    {"steps", f.optimiser.steps},
-                    {"m", detail::to_array(f.optimiser.m)},
-                    {"v", detail::to_array(f.optimiser.v)}};
+  if (f.has_optimiser) {
+    const AdamSettings& a = f.optimiser.settings;
+    j["optimiser"] = {{"name", "adam"},
+                      {"learning_rate", a.learning_rate},
+                      {"beta1", a.beta1},
+                      {"beta2", a.beta2},
+                      {"epsilon", a.epsilon},
+                      {"decay", a.decay},
+                      {"decay_every", a.decay_every},
+                      {"clip_norm", a.clip_norm},
+                      {"steps", f.optimiser.steps},
+                      {"m", detail::to_array(f.optimiser.m)},
+                      {"v", detail::to_array(f.optimiser.v)}};
+  }
   j["training"] = f.training;
   const std::string body = j.dump();
   j["checksum"] = detail::fnv1a_hex(body);
@@ -217,28 +222,33 @@ inline PolicyFile parse_policy(std::string_view text, const std::string& source 
     net.set_parameters(
         r.vector(r.member(j, "parameters", ""), "parameters", net.parameters().size()));
     Policy policy(layout, std::move(net), n, m);
-    const auto& opt = r.member(j, "optimiser", "");
-    if (r.member(opt, "name", "optimiser.") != "adam") r.fail("optimiser.name", "must be \"adam\"");
-    AdamSettings as;
-    as.learning_rate =
-        r.number(r.member(opt, "learning_rate", "optimiser."), "optimiser.learning_rate");
-    as.beta1 = r.number(r.member(opt, "beta1", "optimiser."), "optimiser.beta1");
-    as.beta2 = r.number(r.member(opt, "beta2", "optimiser."), "optimiser.beta2");
-    as.epsilon = r.number(r.member(opt, "epsilon", "optimiser."), "optimiser.epsilon");
-    as.decay = r.number(r.member(opt, "decay", "optimiser."), "optimiser.decay");
-    as.decay_every = static_cast<int>(
-        r.integer(r.member(opt, "decay_every", "optimiser."), "optimiser.decay_every"));
-    as.clip_norm = r.number(r.member(opt, "clip_norm", "optimiser."), "optimiser.clip_norm");
     const Eigen::Index np = policy.network().parameters().size();
-    Adam adam(np, as);
-    adam.steps = r.integer(r.member(opt, "steps", "optimiser."), "optimiser.steps");
-    if (adam.steps < 0) r.fail("optimiser.steps", "must be non-negative");
-    adam.m = r.vector(r.member(opt, "m", "optimiser."), "optimiser.m", np);
-    adam.v = r.vector(r.member(opt, "v", "optimiser."), "optimiser.v", np);
-    if ((adam.v.array() < 0).any()) r.fail("optimiser.v", "must be non-negative");
+    Adam adam(np, AdamSettings{});
+    const bool has_optimiser = j.contains("optimiser");
+    if (has_optimiser) {
+      const auto& opt = j.at("optimiser");
+      if (r.member(opt, "name", "optimiser.") != "adam")
+        r.fail("optimiser.name", "must be \"adam\"");
+      AdamSettings as;
+      as.learning_rate =
+          r.number(r.member(opt, "learning_rate", "optimiser."), "optimiser.learning_rate");
+      as.beta1 = r.number(r.member(opt, "beta1", "optimiser."), "optimiser.beta1");
+      as.beta2 = r.number(r.member(opt, "beta2", "optimiser."), "optimiser.beta2");
+      as.epsilon = r.number(r.member(opt, "epsilon", "optimiser."), "optimiser.epsilon");
+      as.decay = r.number(r.member(opt, "decay", "optimiser."), "optimiser.decay");
+      as.decay_every = static_cast<int>(
+          r.integer(r.member(opt, "decay_every", "optimiser."), "optimiser.decay_every"));
+      as.clip_norm = r.number(r.member(opt, "clip_norm", "optimiser."), "optimiser.clip_norm");
+      adam = Adam(np, as);
+      adam.steps = r.integer(r.member(opt, "steps", "optimiser."), "optimiser.steps");
+      if (adam.steps < 0) r.fail("optimiser.steps", "must be non-negative");
+      adam.m = r.vector(r.member(opt, "m", "optimiser."), "optimiser.m", np);
+      adam.v = r.vector(r.member(opt, "v", "optimiser."), "optimiser.v", np);
+      if ((adam.v.array() < 0).any()) r.fail("optimiser.v", "must be non-negative");
+    }
     const auto& training = r.member(j, "training", "");
     if (!training.is_object()) r.fail("training", "must be an object");
-    return PolicyFile{std::move(policy), std::move(adam), training};
+    return PolicyFile{std::move(policy), std::move(adam), training, has_optimiser};
   } catch (const invalid_argument& e) {
     const std::string what = e.what();
     if (what.rfind("policy file ", 0) == 0) throw;
@@ -252,13 +262,25 @@ inline void save_policy(const std::filesystem::path& path, const PolicyFile& f) 
 }
 
 /// Reads and checks a policy file; throws hlmpc::invalid_argument (bad content) or
-/// std::runtime_error (unreadable file), naming the file.
+/// std::runtime_error (a path that is missing, a directory, unreadable or empty), naming the file.
 inline PolicyFile load_policy(const std::filesystem::path& path) {
+  const std::string name = "policy file " + path.string();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error(name + " is a directory");
+  if (!std::filesystem::exists(path, ec)) throw std::runtime_error(name + " does not exist");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open policy file " + path.string());
+  if (!in) throw std::runtime_error("cannot read " + name + " (permission denied?)");
   std::stringstream text;
   text << in.rdbuf();
+  if (text.str().empty()) throw std::runtime_error(name + " is empty");
   return parse_policy(text.str(), path.string());
+}
+
+/// Writes the policy alone, without its optimiser state: a third of the size, for a policy that
+/// is evaluated or shipped rather than trained further.
+inline void save_policy_without_optimiser(const std::filesystem::path& path, PolicyFile f) {
+  f.has_optimiser = false;
+  save_policy(path, f);
 }
 
 }  // namespace hlmpc

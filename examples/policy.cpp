@@ -1,0 +1,59 @@
+// hlmpc-policy: looks at and exports policy files. `info FILE` prints what a policy is and how it
+// was trained; `export IN OUT` writes IN's policy without its optimiser state (a third of the
+// size: the form in which policies are shipped, policies/*.json).
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "hlmpc/io/policy_file.hpp"
+#include "program_files.hpp"
+
+namespace {
+
+void print_info(const std::string& path, const hlmpc::PolicyFile& f) {
+  const auto& net = f.policy.network();
+  std::string sizes;
+  for (int s : net.sizes()) sizes += (sizes.empty() ? "" : "-") + std::to_string(s);
+  std::printf("%s\n  layout %s, network %s (%ld parameters)\n", path.c_str(),
+              std::string(hlmpc::to_string(f.policy.layout())).c_str(), sizes.c_str(),
+              static_cast<long>(net.parameters().size()));
+  if (f.has_optimiser) {
+    std::printf("  optimiser state: Adam after %ld steps (training can continue)\n",
+                static_cast<long>(f.optimiser.steps));
+  } else {
+    std::printf("  optimiser state: none (evaluation only; training restarts the optimiser)\n");
+  }
+  std::printf("  training: %s\n", f.training.dump().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Inspect or export hlmpc policy files."};
+  app.require_subcommand(1);
+  std::string info_path, in_path, out_path;
+  auto* info = app.add_subcommand("info", "print a policy file's layout, network and training");
+  info->add_option("file", info_path, "policy file")->required();
+  auto* exporter =
+      app.add_subcommand("export", "write a policy without its optimiser state (to ship it)");
+  exporter->add_option("input", in_path, "policy file, e.g. a training run's DIR/policy.json")
+      ->required();
+  exporter->add_option("output", out_path, "file to write (atomically)")->required();
+  app.footer("Example: hlmpc-policy export runs/crl/policy.json policies/mpc-crl.json\n");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*info) {
+      programs::check_input_file(info_path, "file");
+      print_info(info_path, hlmpc::load_policy(info_path));
+      return 0;
+    }
+    programs::check_input_file(in_path, "input");
+    programs::prepare_output_file(out_path, "output");
+    hlmpc::save_policy_without_optimiser(out_path, hlmpc::load_policy(in_path));
+    std::printf("wrote %s\n", out_path.c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "hlmpc-policy: " << e.what() << "\n";
+    return 2;
+  }
+}
