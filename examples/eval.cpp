@@ -8,53 +8,19 @@
 #include <optional>
 #include <sstream>
 
+#include "evaluation_run.hpp"
 #include "hlmpc/io/atomic_file.hpp"
-#include "program_support.hpp"
 
 namespace {
 
 using namespace programs;
 
 struct EvalOptions {
-  CommonOptions common;
-  int trials = 100;
-  std::uint64_t seed = 1;
-  int threads = 0;
+  EvaluationRequest request;
   std::string json_path;
   std::string csv_dir;
   std::string plot_dir;
-  std::optional<double> flow_speed_std;
 };
-
-nlohmann::json summary(const EvalOptions& o, const hlmpc::Evaluation& ev) {
-  using hlmpc::Outcome;
-  const auto ci = ev.ci95(Outcome::success);
-  nlohmann::json j;
-  j["method"] = display_name(o.common.method);
-  j["scenario"] = o.common.scenario;
-  j["sim"] = o.common.sim;
-  j["solver"] = o.common.solver;
-  if (o.common.sim == "sumo") j["road"] = o.common.road;
-  j["curriculum"] = o.common.curriculum;
-  if (o.flow_speed_std) j["flow_speed_std"] = *o.flow_speed_std;
-  j["trials"] = ev.trials.size();
-  j["seed"] = o.seed;
-  j["success"] = ev.rate(Outcome::success);
-  j["collision"] = ev.rate(Outcome::collision);
-  j["timeout"] = ev.rate(Outcome::timeout);
-  j["success_ci95"] = {ci(0), ci(1)};
-  const auto cc = ev.ci95(Outcome::collision);
-  j["collision_ci95"] = {cc(0), cc(1)};
-  j["mean_episode_time_s"] = ev.mean_episode_time();
-  j["mpc_solve_ms"] = {{"p50", 1e3 * ev.solve_time_quantile(0.5)},
-                       {"p99", 1e3 * ev.solve_time_quantile(0.99)},
-                       {"max", 1e3 * ev.solve_time_quantile(1.0)}};
-  j["steps"] = ev.steps();
-  j["fallback_steps"] = ev.fallback_steps();
-  j["max_iterations"] = o.common.max_iterations;
-  j["wall_time_s"] = ev.wall_time;
-  return j;
-}
 
 std::string trials_csv(const hlmpc::Evaluation& ev) {
   std::ostringstream out;
@@ -93,15 +59,16 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
               "fallback");
   std::printf(
       "%-12s %6zu %7.1f%% %6.1f-%5.1f%% %8.1f%% %7.1f%% %7.2f s %7.2f/%6.2f/%7.2f %8ld\n",
-      display_name(o.common.method).c_str(), ev.trials.size(), 100 * ev.rate(Outcome::success),
-      100 * ci(0), 100 * ci(1), 100 * ev.rate(Outcome::collision), 100 * ev.rate(Outcome::timeout),
-      ev.mean_episode_time(), 1e3 * ev.solve_time_quantile(0.5), 1e3 * ev.solve_time_quantile(0.99),
-      1e3 * ev.solve_time_quantile(1.0), ev.fallback_steps());
-  const std::string sim =
-      o.common.sim == "sumo" ? " in SUMO (" + o.common.road + " road)" : std::string();
+      display_name(o.request.common.method).c_str(), ev.trials.size(),
+      100 * ev.rate(Outcome::success), 100 * ci(0), 100 * ci(1), 100 * ev.rate(Outcome::collision),
+      100 * ev.rate(Outcome::timeout), ev.mean_episode_time(), 1e3 * ev.solve_time_quantile(0.5),
+      1e3 * ev.solve_time_quantile(0.99), 1e3 * ev.solve_time_quantile(1.0), ev.fallback_steps());
+  const std::string sim = o.request.common.sim == "sumo"
+                              ? " in SUMO (" + o.request.common.road + " road)"
+                              : std::string();
   std::printf("scenario %s%s, curriculum %d, seed %llu; %ld steps in %.2f s wall\n",
-              o.common.scenario.c_str(), sim.c_str(), o.common.curriculum,
-              static_cast<unsigned long long>(o.seed), ev.steps(), ev.wall_time);
+              o.request.common.scenario.c_str(), sim.c_str(), o.request.common.curriculum,
+              static_cast<unsigned long long>(o.request.seed), ev.steps(), ev.wall_time);
 }
 
 }  // namespace
@@ -109,14 +76,15 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate a method over seeded closed-loop lane-change trials."};
   EvalOptions o;
-  add_common_options(app, o.common);
-  add_solver_option(app, o.common);
-  app.add_option("--trials", o.trials, "number of trials")
+  add_common_options(app, o.request.common);
+  add_solver_option(app, o.request.common);
+  app.add_option("--trials", o.request.trials, "number of trials")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
-  app.add_option("--seed", o.seed, "evaluation seed (trial i plays scenario trial_seed(seed, i))")
+  app.add_option("--seed", o.request.seed,
+                 "evaluation seed (trial i plays scenario trial_seed(seed, i))")
       ->capture_default_str();
-  app.add_option("--threads", o.threads, "worker threads (0: one per hardware thread)")
+  app.add_option("--threads", o.request.threads, "worker threads (0: one per hardware thread)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   app.add_option("--json", o.json_path, "write the summary as JSON to this file");
@@ -125,7 +93,7 @@ int main(int argc, char** argv) {
                  "write DIR/summary.json, DIR/solve_ms.csv and their plots DIR/outcomes.png and "
                  "DIR/solve_times.png (needs Python with matplotlib)");
   app.add_option_function<double>(
-         "--flow-speed-std", [&o](double v) { o.flow_speed_std = v; },
+         "--flow-speed-std", [&o](double v) { o.request.flow_speed_std = v; },
          "paper scenario: the flow's (and the gap's) speed std instead of the curriculum's (a "
          "diagnostic: how much of the failures the gap's speed changes cause)")
       ->check(CLI::NonNegativeNumber);
@@ -137,44 +105,22 @@ int main(int argc, char** argv) {
     prepare_output_file(o.json_path, "--json");
     prepare_output_directory(o.csv_dir, "--csv");
     prepare_output_directory(o.plot_dir, "--plot");
-    return with_scenario(o.common, [&](auto* tag, const auto& curriculum_settings) {
-      using Sc = std::remove_pointer_t<decltype(tag)>;
-      auto settings = curriculum_settings;
-      if (o.flow_speed_std) {
-        if constexpr (requires { settings.flow_speed_std; }) {
-          settings.flow_speed_std = *o.flow_speed_std;
-        } else {
-          throw std::invalid_argument("--flow-speed-std applies to the paper scenario only");
-        }
-      }
-      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
-      hlmpc::EvaluationOptions eo;
-      eo.trials = o.trials;
-      eo.seed = o.seed;
-      eo.threads = threads_for(o.common.sim, o.threads);
-      ProgressLine progress("trials", "trials");
-      eo.progress = [&](int done, int total) { progress.update(done, total); };
-      const hlmpc::Evaluation ev = with_solver(o.common, problem, [&](const auto& solver) {
-        return with_decision_source(o.common, problem.settings(), [&](const auto& decisions) {
-          return hlmpc::evaluate<Sc>(settings, solver, decisions, eo);
-        });
-      });
-      print_table(o, ev);
-      if (!o.json_path.empty()) {
-        hlmpc::write_file_atomically(o.json_path, summary(o, ev).dump(2) + "\n");
-      }
-      if (!o.csv_dir.empty()) {
-        hlmpc::write_file_atomically(std::filesystem::path(o.csv_dir) / "trials.csv",
-                                     trials_csv(ev));
-      }
-      if (!o.plot_dir.empty()) {
-        const std::filesystem::path dir(o.plot_dir);
-        hlmpc::write_file_atomically(dir / "summary.json", summary(o, ev).dump(2) + "\n");
-        hlmpc::write_file_atomically(dir / "solve_ms.csv", solve_times_csv(ev));
-        if (!run_plot_script("plot_eval.py", {o.plot_dir})) return 3;
-      }
-      return 0;
-    });
+    ProgressLine progress("trials", "trials");
+    o.request.progress = [&](int done, int total) { progress.update(done, total); };
+    const hlmpc::Evaluation ev = run_evaluation(o.request);
+    print_table(o, ev);
+    const std::string summary = evaluation_summary(o.request, ev).dump(2) + "\n";
+    if (!o.json_path.empty()) hlmpc::write_file_atomically(o.json_path, summary);
+    if (!o.csv_dir.empty()) {
+      hlmpc::write_file_atomically(std::filesystem::path(o.csv_dir) / "trials.csv", trials_csv(ev));
+    }
+    if (!o.plot_dir.empty()) {
+      const std::filesystem::path dir(o.plot_dir);
+      hlmpc::write_file_atomically(dir / "summary.json", summary);
+      hlmpc::write_file_atomically(dir / "solve_ms.csv", solve_times_csv(ev));
+      if (!run_plot_script("plot_eval.py", {o.plot_dir})) return 3;
+    }
+    return 0;
   } catch (const std::exception& e) {
     std::cerr << "hlmpc-eval: " << e.what() << "\n";
     return 2;

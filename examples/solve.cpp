@@ -5,52 +5,11 @@
 #include <iostream>
 #include <sstream>
 
-#include "hlmpc/hlmpc.hpp"
-#include "hlmpc/io/json_instance.hpp"
 #include "program_files.hpp"
-#ifdef HLMPC_HAVE_IPOPT
-#include "hlmpc/solvers/ipopt_solver.hpp"
-#endif
+#include "solve_run.hpp"
 
-namespace {
-
-using Car = hlmpc::DynamicBicycle;
-
-hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
-                                  const hlmpc::io::JsonInstance<Car>& item,
-                                  const std::string& solver_name) {
-  if (solver_name == "structured") {
-    hlmpc::StructuredSolverSettings s;
-    if (item.tolerance) s.tolerance = *item.tolerance;
-    if (item.max_iterations) s.max_iterations = *item.max_iterations;
-    hlmpc::StructuredSolver<Car> solver(problem, s);
-    return solver.solve(item.instance);
-  }
-  if (solver_name == "active-set") {
-    hlmpc::ActiveSetSolverSettings s;
-    if (item.tolerance) s.tolerance = *item.tolerance;
-    if (item.max_iterations) s.max_iterations = *item.max_iterations;
-    hlmpc::ActiveSetSolver<Car> solver(problem, s);
-    return solver.solve(item.instance);
-  }
-#ifdef HLMPC_HAVE_IPOPT
-  if (solver_name == "ipopt") {
-    hlmpc::IpoptSolverSettings s;
-    if (item.tolerance) s.tolerance = *item.tolerance;
-    if (item.max_iterations) s.max_iterations = *item.max_iterations;
-    hlmpc::IpoptSolver<Car> solver(problem, s);
-    return solver.solve(item.instance);
-  }
-#endif
-  hlmpc::NloptSolverSettings s;
-  s.algorithm = hlmpc::nlopt_algorithm_from_name(solver_name);
-  if (item.tolerance) s.tolerance = *item.tolerance;
-  if (item.max_iterations) s.max_iterations = *item.max_iterations;
-  hlmpc::NloptSolver<Car> solver(problem, s);
-  return solver.solve(item.instance);
-}
-
-}  // namespace
+using programs::Car;
+using programs::solve_one;
 
 int main(int argc, char** argv) {
   CLI::App app{"Solve hlmpc MPC instances given as JSON; prints the results as JSON."};
@@ -91,15 +50,8 @@ int main(int argc, char** argv) {
     }
     nlohmann::json out = nlohmann::json::array();
     for (const auto& item : instances) {
-      const std::string name = !solver_override.empty() ? solver_override
-                               : item.solver            ? *item.solver
-                                                        : "active-set";
-#ifndef HLMPC_HAVE_IPOPT
-      if (name == "ipopt") {
-        throw hlmpc::invalid_argument("solver = \"ipopt\": not available in this build");
-      }
-#endif
-      out.push_back(hlmpc::io::result_to_json(solve_one(problem, item, name)));
+      out.push_back(hlmpc::io::result_to_json(
+          solve_one(problem, item, programs::solver_name_for(item, solver_override))));
     }
     std::cout << (many ? out : out[0]).dump() << "\n";
     return 0;

@@ -121,24 +121,6 @@ hlmpc::Curriculum<Sc> curriculum_for(const TrainOptions& o, const std::vector<in
                                 : hlmpc::crl_curriculum<Sc>(updates);
 }
 
-// The normalisation statistics of everything the policy will see: all stages' scenarios.
-template <class Sc>
-hlmpc::Normalisation normalisation_for(const hlmpc::Curriculum<Sc>& c) {
-  hlmpc::Normalisation total;
-  total.mean.setZero();
-  hlmpc::Observation second = hlmpc::Observation::Zero();
-  for (const auto& stage : c.stages) {
-    const auto n = hlmpc::Normalisation::of<Sc>(stage.scenario, 2000);
-    total.mean += n.mean / c.stages.size();
-    second += (n.scale.cwiseAbs2() + n.mean.cwiseAbs2()) / c.stages.size();
-  }
-  for (int i = 0; i < total.scale.size(); ++i) {
-    const double var = second(i) - total.mean(i) * total.mean(i);
-    total.scale(i) = var > 1e-9 ? std::sqrt(var) : 1.0;
-  }
-  return total;
-}
-
 nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& p,
                              const std::vector<int>& updates, const std::vector<std::string>& names,
                              long done) {
@@ -250,7 +232,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     std::fprintf(stderr, "fine-tuning %s in SUMO for %ld updates\n", from.c_str(),
                  curriculum.total_updates());
   } else {
-    const auto norm = normalisation_for(curriculum);
+    const auto norm = hlmpc::normalisation_for(curriculum);
     auto policy = hlmpc::Policy::create(layout, norm, hlmpc::derive_seed(o.seed, 0x706f6c),
                                         preset.output_map(layout));
     const auto np = policy.network().parameters().size();

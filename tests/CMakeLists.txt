@@ -157,6 +157,31 @@ if(HLMPC_BUILD_EXAMPLES)
   endif()
 endif()
 
+# The Python module: pytest against the programs, and the PyTorch training example.
+if(HLMPC_HAVE_PYTHON_MODULE AND HLMPC_BUILD_EXAMPLES)
+  set(python_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HLMPC_BIN=${PROJECT_BINARY_DIR}/bin")
+  execute_process(COMMAND ${HLMPC_PYTHON_EXECUTABLE} -c "import pytest, numpy"
+                  RESULT_VARIABLE pytest_missing OUTPUT_QUIET ERROR_QUIET)
+  if(NOT pytest_missing)
+    add_test(NAME python_module COMMAND ${HLMPC_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                                        ${PROJECT_SOURCE_DIR}/python/tests)
+    set_tests_properties(python_module PROPERTIES ENVIRONMENT "${python_env}")
+  else()
+    message(STATUS "pytest or numpy missing for ${HLMPC_PYTHON_EXECUTABLE}: the Python module's tests are skipped")
+  endif()
+  execute_process(COMMAND ${HLMPC_PYTHON_EXECUTABLE} -c "import torch"
+                  RESULT_VARIABLE torch_missing OUTPUT_QUIET ERROR_QUIET)
+  if(NOT torch_missing)
+    set(torch_dir ${CMAKE_CURRENT_BINARY_DIR}/train_torch_test)
+    add_test(NAME python_train_torch
+             COMMAND bash -c "rm -rf ${torch_dir} && ${HLMPC_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/train_torch.py --out ${torch_dir}/policy.json --updates 1,1,1 --scenarios 2 --directions 1 && $<TARGET_FILE:hlmpc-eval> --method mpc-crl --policy ${torch_dir}/policy.json --trials 2")
+    set_tests_properties(python_train_torch PROPERTIES ENVIRONMENT "${python_env}"
+                         PASS_REGULAR_EXPRESSION "MPC-CRL +2 ")
+  else()
+    message(STATUS "python3-torch missing: the PyTorch training example's test is skipped")
+  endif()
+endif()
+
 # The optional IPOPT back end.
 if(HLMPC_HAVE_IPOPT)
   add_executable(hlmpc_ipopt_tests test_main.cpp solvers/ipopt.test.cpp)

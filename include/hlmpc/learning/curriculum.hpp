@@ -3,10 +3,12 @@
 /// three methods' schedules (spec §5, Algorithm 1).
 #pragma once
 
+#include <cmath>
 #include <numeric>
 #include <string>
 #include <vector>
 
+#include "hlmpc/learning/policy.hpp"
 #include "hlmpc/learning/rewards.hpp"
 #include "hlmpc/scenario/scenario_concept.hpp"
 
@@ -70,6 +72,25 @@ Curriculum<Sc> crl_curriculum(std::vector<int> updates = {100, 100, 100}) {
 template <Scenario Sc>
 Curriculum<Sc> rl_curriculum(int updates = 300) {
   return {{{"C3", Sc::Settings::curriculum(3), lane_change_reward_with(2.0), updates}}};
+}
+
+/// The observation statistics of everything a policy trained over `c` will see: the mixture of
+/// all stages' scenarios (`samples` initial observations each), as hlmpc-train normalises.
+template <Scenario Sc>
+Normalisation normalisation_for(const Curriculum<Sc>& c, int samples = 2000) {
+  Normalisation total;
+  total.mean.setZero();
+  Observation second = Observation::Zero();
+  for (const auto& stage : c.stages) {
+    const auto n = Normalisation::of<Sc>(stage.scenario, samples);
+    total.mean += n.mean / static_cast<double>(c.stages.size());
+    second += (n.scale.cwiseAbs2() + n.mean.cwiseAbs2()) / static_cast<double>(c.stages.size());
+  }
+  for (int i = 0; i < total.scale.size(); ++i) {
+    const double var = second(i) - total.mean(i) * total.mean(i);
+    total.scale(i) = var > 1e-9 ? std::sqrt(var) : 1.0;
+  }
+  return total;
 }
 
 }  // namespace hlmpc

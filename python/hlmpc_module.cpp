@@ -1,0 +1,487 @@
+// The `hlmpc` Python module: the MPC, the evaluation harness, episodic rollouts for learning
+// loops, and policy files, with NumPy arrays in and out. It calls the same code as the programs
+// (examples/solve_run.hpp, examples/evaluation_run.hpp), so it gives the same numbers.
+#include <dlfcn.h>
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "../examples/evaluation_run.hpp"
+#include "../examples/solve_run.hpp"
+#include "hlmpc/core/parallel.hpp"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+using programs::Car;
+
+namespace {
+
+// ---- JSON <-> Python ------------------------------------------------------------------------
+
+nlohmann::json to_json(const py::handle& o) {
+  if (o.is_none()) return nullptr;
+  if (py::isinstance<py::bool_>(o)) return o.cast<bool>();
+  if (py::isinstance<py::int_>(o)) return o.cast<long long>();
+  if (py::isinstance<py::float_>(o)) return o.cast<double>();
+  if (py::isinstance<py::str>(o)) return o.cast<std::string>();
+  if (py::isinstance<py::dict>(o)) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [k, v] : o.cast<py::dict>()) j[py::str(k).cast<std::string>()] = to_json(v);
+    return j;
+  }
+  if (py::isinstance<py::list>(o) || py::isinstance<py::tuple>(o)) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& v : o) j.push_back(to_json(v));
+    return j;
+  }
+  if (py::hasattr(o, "tolist")) return to_json(o.attr("tolist")());  // NumPy arrays and scalars
+  throw py::value_error("cannot read a " + py::str(o.get_type()).cast<std::string>() +
+                        " as JSON (use dict, list, number, str, bool, None or numpy arrays)");
+}
+
+py::object to_python(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+template <class M>
+py::array_t<double> rows_of(const M& m) {  // columns of m become rows (time runs down)
+  py::array_t<double> a({static_cast<py::ssize_t>(m.cols()), static_cast<py::ssize_t>(m.rows())});
+  auto v = a.mutable_unchecked<2>();
+  for (py::ssize_t c = 0; c < m.cols(); ++c) {
+    for (py::ssize_t r = 0; r < m.rows(); ++r) v(c, r) = m(r, c);
+  }
+  return a;
+}
+
+// ---- the data directory, found from this module's file ---------------------------------------
+
+void set_data_directory() {
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<void*>(&set_data_directory), &info) == 0 || !info.dli_fname) return;
+  std::error_code ec;
+  // build/python/hlmpc*.so -> build/share/hlmpc; <prefix>/lib/python3/dist-packages/hlmpc*.so ->
+  // <prefix>/share/hlmpc.
+  for (fs::path p = fs::absolute(info.dli_fname, ec).parent_path(); !p.empty();
+       p = p.parent_path()) {
+    if (fs::is_directory(p / "share" / "hlmpc" / "policies", ec)) {
+      if (!std::getenv("HLMPC_DATA_DIR"))
+        ::setenv("HLMPC_DATA_DIR", (p / "share" / "hlmpc").c_str(), 0);
+      return;
+    }
+    if (p == p.root_path()) return;
+  }
+}
+
+// ---- solve ---------------------------------------------------------------------------------
+
+py::object solve(const py::object& instance, const std::optional<std::string>& solver) {
+  const nlohmann::json doc = to_json(instance);
+  const hlmpc::MpcProblem<Car> problem;
+  const bool many = doc.is_array();
+  const nlohmann::json items = many ? doc : nlohmann::json::array({doc});
+  std::vector<hlmpc::io::JsonInstance<Car>> parsed;
+  try {
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const std::string where = many ? "instance " + std::to_string(i) + ": " : "";
+      parsed.push_back(hlmpc::io::read_instance<Car>(items[i], problem.settings(), where));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw py::value_error(std::string("bad input: ") + e.what());
+  }
+  py::list out;
+  for (const auto& item : parsed) {
+    const std::string name = programs::solver_name_for(item, solver.value_or(""));
+    hlmpc::SolveResult<Car> r;
+    {
+      py::gil_scoped_release release;
+      r = programs::solve_one(problem, item, name);
+    }
+    py::dict d = to_python(hlmpc::io::result_to_json(r));
+    d["x"] = rows_of(r.x);
+    d["u"] = rows_of(r.u);
+    out.append(d);
+  }
+  return many ? py::object(out) : py::object(out[0]);
+}
+
+// ---- evaluate ------------------------------------------------------------------------------
+
+programs::CommonOptions common_options(const std::string& method, const std::string& scenario,
+                                       int curriculum, const std::optional<std::string>& solver,
+                                       const std::optional<std::string>& policy) {
+  const auto& names = programs::method_names();
+  const auto m = names.find(method);
+  if (m == names.end()) {
+    throw py::value_error("method = \"" + method +
+                          "\": must be mpc-he, mpc-crl, mpc-rl or mpc-se3-crl");
+  }
+  if (scenario != "paper" && scenario != "reference") {
+    throw py::value_error("scenario = \"" + scenario + "\": must be paper or reference");
+  }
+  if (curriculum < 1 || curriculum > 3) {
+    throw py::value_error("curriculum = " + std::to_string(curriculum) + ": must be 1, 2 or 3");
+  }
+  const std::string s = solver.value_or("active-set");
+  if (s != "active-set" && s != "structured") {
+    throw py::value_error("solver = \"" + s + "\": must be active-set or structured");
+  }
+  programs::CommonOptions o;
+  o.method = m->second;
+  o.scenario = scenario;
+  o.curriculum = curriculum;
+  o.solver = s;
+  o.policy = policy.value_or("");
+  return o;
+}
+
+py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
+                    const std::optional<std::string>& policy, int curriculum,
+                    const std::string& scenario, const std::optional<std::string>& solver,
+                    int threads) {
+  programs::EvaluationRequest r;
+  r.common = common_options(method, scenario, curriculum, solver, policy);
+  r.trials = trials;
+  r.seed = seed;
+  r.threads = threads;
+  hlmpc::Evaluation ev;
+  {
+    py::gil_scoped_release release;
+    ev = programs::run_evaluation(r);
+  }
+  return to_python(programs::evaluation_summary(r, ev));
+}
+
+// ---- LaneChangeEnv ---------------------------------------------------------------------------
+
+const char* outcome_name(hlmpc::Outcome o) {
+  return hlmpc::to_string(o).data();
+}
+
+/// One closed-loop world for episodic RL: a scenario family, its curriculum, the MPC.
+class LaneChangeEnv {
+  struct Result {
+    hlmpc::Episode<Car> episode;
+    double r_dv = 0, r_lc = 0;
+  };
+
+  template <class F>
+  decltype(auto) dispatch(F&& f) const {
+    if (options_.scenario == "reference") {
+      return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
+               hlmpc::ReferenceScenarioSettings::curriculum(options_.curriculum));
+    }
+    return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
+             hlmpc::LaneChangeSettings::curriculum(options_.curriculum));
+  }
+
+  Result run(const Eigen::VectorXd& z, std::uint64_t seed, bool record) const {
+    if (z.size() != decision_size()) {
+      throw std::invalid_argument("z has " + std::to_string(z.size()) + " entries, the " +
+                                  layout() + " layout needs " + std::to_string(decision_size()));
+    }
+    if (!z.allFinite()) throw std::invalid_argument("z has a non-finite entry");
+    return dispatch([&](auto* tag, const auto& settings) {
+      using Sc = std::remove_pointer_t<decltype(tag)>;
+      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      Sc sc(settings, seed);
+      const hlmpc::Observation obs = hlmpc::observe(sc, sc.ego_start());
+      hlmpc::EpisodeOptions eo;
+      eo.record = record;
+      Result r;
+      r.episode = programs::with_solver(options_, problem, [&](auto& solver) {
+        hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
+        const auto tracking = layout_ == hlmpc::LayoutKind::se3
+                                  ? hlmpc::Se3Layout::tracking<Car>(z, problem.settings())
+                                  : hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
+        return hlmpc::run_episode(sc, controller, tracking, eo);
+      });
+      const hlmpc::RewardContext::EpisodeSummary summary{
+          r.episode.outcome, r.episode.merged, r.episode.collision_speed_sq, r.episode.duration};
+      const Eigen::Vector2d bounds(problem.settings().lateral_min, problem.settings().lateral_max);
+      const hlmpc::RewardContext ctx{z, layout_, obs, bounds, &summary};
+      r.r_dv = hlmpc::decision_reward(ctx);
+      r.r_lc = options_.curriculum == 1
+                   ? std::nan("")
+                   : hlmpc::lane_change_reward(ctx, options_.curriculum == 2 ? 1.0 : 2.0);
+      return r;
+    });
+  }
+
+ public:
+  LaneChangeEnv(const std::string& scenario, int curriculum,
+                const std::optional<std::string>& solver, const std::string& layout)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt)) {
+    if (layout != "augmented" && layout != "se3") {
+      throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
+    }
+    layout_ = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
+  }
+
+  py::array_t<double> reset(std::uint64_t seed) {
+    seed_ = seed;
+    const hlmpc::Observation o = dispatch([&](auto* tag, const auto& settings) {
+      using Sc = std::remove_pointer_t<decltype(tag)>;
+      Sc sc(settings, seed);
+      return hlmpc::observe(sc, sc.ego_start());
+    });
+    return py::array_t<double>(o.size(), o.data());
+  }
+
+  py::dict rollout(const Eigen::VectorXd& z, bool record) {
+    if (!seed_) throw py::value_error("rollout before reset(seed): no scenario yet");
+    Result r;
+    {
+      py::gil_scoped_release release;
+      r = run(z, *seed_, record);
+    }
+    return to_dict(r);
+  }
+
+  py::list rollouts(const Eigen::MatrixXd& zs, const std::vector<std::uint64_t>& seeds,
+                    int threads) {
+    if (static_cast<std::size_t>(zs.rows()) != seeds.size()) {
+      throw py::value_error("rollouts: zs has " + std::to_string(zs.rows()) + " rows but seeds " +
+                            std::to_string(seeds.size()) + " entries");
+    }
+    if (threads < 0)
+      throw py::value_error("threads = " + std::to_string(threads) + ": must be >= 0");
+    std::vector<Result> results(seeds.size());
+    {
+      py::gil_scoped_release release;
+      hlmpc::parallel_for(seeds.size(), hlmpc::worker_count(threads, seeds.size()),
+                          [&](int /*worker*/, std::size_t i) {
+                            const auto k = static_cast<Eigen::Index>(i);
+                            results[i] = run(zs.row(k).transpose(), seeds[i], false);
+                          });
+    }
+    py::list out;
+    for (const auto& r : results) out.append(to_dict(r));
+    return out;
+  }
+
+  int decision_size() const { return hlmpc::decision_size(layout_); }
+  std::string layout() const { return std::string(hlmpc::to_string(layout_)); }
+
+  py::dict to_dict(const Result& r) const {
+    const auto& ep = r.episode;
+    py::dict d;
+    d["outcome"] = outcome_name(ep.outcome);
+    d["merged"] = ep.merged;
+    d["duration"] = ep.duration;
+    d["steps"] = ep.steps;
+    d["collision_steps"] = ep.collision_steps;
+    d["contact_speed_sq_sum"] = ep.collision_speed_sq;
+    d["r_dv"] = r.r_dv;
+    d["r_lc"] = r.r_lc;
+    d["reward"] = options_.curriculum == 1 ? r.r_dv : r.r_lc;
+    if (!ep.log.empty()) {
+      const auto n = static_cast<py::ssize_t>(ep.log.size());
+      py::array_t<double> x({n, static_cast<py::ssize_t>(Car::nx)});
+      py::array_t<double> u({n, static_cast<py::ssize_t>(Car::nu)});
+      auto xv = x.mutable_unchecked<2>();
+      auto uv = u.mutable_unchecked<2>();
+      py::list traffic;
+      for (py::ssize_t s = 0; s < n; ++s) {
+        const auto& rec = ep.log[s];
+        for (int i = 0; i < Car::nx; ++i) xv(s, i) = rec.x(i);
+        for (int i = 0; i < Car::nu; ++i) uv(s, i) = rec.control.u(i);
+        // Per obstacle: x, y, heading, length, width, speed.
+        py::array_t<double> t({static_cast<py::ssize_t>(rec.traffic.size()), py::ssize_t{6}});
+        auto tv = t.mutable_unchecked<2>();
+        for (std::size_t k = 0; k < rec.traffic.size(); ++k) {
+          const auto& o = rec.traffic[k];
+          const double row[6] = {o.body.x,      o.body.y,     o.body.heading,
+                                 o.body.length, o.body.width, o.speed};
+          for (int c = 0; c < 6; ++c) tv(static_cast<py::ssize_t>(k), c) = row[c];
+        }
+        traffic.append(t);
+      }
+      d["states"] = x;
+      d["inputs"] = u;
+      d["traffic"] = traffic;
+    }
+    return d;
+  }
+
+  programs::CommonOptions options_;
+  hlmpc::LayoutKind layout_ = hlmpc::LayoutKind::augmented;
+  std::optional<std::uint64_t> seed_;
+};
+
+// ---- policies ------------------------------------------------------------------------------
+
+hlmpc::PolicyFile load_policy(const std::string& path) {
+  try {
+    programs::check_input_file(path, "path");
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+  return hlmpc::load_policy(path);
+}
+
+void save_policy(const std::string& path, const hlmpc::PolicyFile& f, bool with_optimiser) {
+  try {
+    programs::prepare_output_file(path, "path");
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+  hlmpc::PolicyFile copy = f;
+  copy.has_optimiser = with_optimiser && f.has_optimiser;
+  hlmpc::save_policy(path, copy);
+}
+
+hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
+                             const std::vector<int>& hidden, const std::string& output_map,
+                             const std::string& scenario) {
+  if (layout != "augmented" && layout != "se3") {
+    throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
+  }
+  if (output_map != "relative" && output_map != "paper") {
+    throw py::value_error("output_map = \"" + output_map + "\": must be relative or paper");
+  }
+  const auto kind = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
+  const auto norm = [&] {
+    if (scenario == "reference") {
+      return hlmpc::normalisation_for(hlmpc::crl_curriculum<hlmpc::ReferenceScenario>());
+    }
+    if (scenario != "paper") {
+      throw py::value_error("scenario = \"" + scenario + "\": must be paper or reference");
+    }
+    return hlmpc::normalisation_for(hlmpc::crl_curriculum<hlmpc::LaneChangeScenario>());
+  }();
+  auto map =
+      output_map == "relative" ? hlmpc::OutputMap::relative(kind) : hlmpc::OutputMap::paper(kind);
+  hlmpc::Policy policy = hlmpc::Policy::create(kind, norm, seed, map, hidden);
+  const auto np = policy.network().parameters().size();
+  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json::object(), false};
+}
+
+}  // namespace
+
+PYBIND11_MODULE(hlmpc, m) {
+  m.doc() =
+      "hlmpc: learning-based high-level MPC for the chance-aware lane change.\n\n"
+      "solve() one MPC instance, evaluate() a method over seeded trials, LaneChangeEnv for "
+      "episodic RL (rollouts in C++ threads), load_policy()/save_policy() for policy files. "
+      "See docs/python.md.";
+  set_data_directory();
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const py::builtin_exception&) {
+      throw;  // pybind11's own (value_error, ...): its translator sets them
+    } catch (const std::invalid_argument& e) {  // hlmpc::invalid_argument derives from it
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const std::runtime_error& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    }
+  });
+
+  m.def("solve", &solve, py::arg("instance"), py::arg("solver") = py::none(),
+        "Solves one MPC instance given as a dict (or a list of them) with the keys of "
+        "hlmpc-solve's JSON (docs/solve_json.md). Returns a dict with the same keys; 'x' "
+        "(N+1 x 6) and 'u' (N x 2) are numpy arrays. Bad input raises ValueError with "
+        "hlmpc-solve's message.");
+  m.def("evaluate", &evaluate, py::arg("method"), py::arg("trials"), py::arg("seed"),
+        py::arg("policy") = py::none(), py::arg("curriculum") = 3, py::arg("scenario") = "paper",
+        py::arg("solver") = py::none(), py::arg("threads") = 0,
+        "Evaluates a method (mpc-he, mpc-crl, mpc-rl, mpc-se3-crl) over `trials` seeded "
+        "closed-loop trials, as hlmpc-eval does: the same numbers and the keys of its --json "
+        "summary. A learned method without `policy` uses its shipped policy.");
+
+  py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
+                            "The lane-change world for episodic RL: reset(seed) gives the "
+                            "initial observation, rollout(z) runs the closed loop with decision "
+                            "z, rollouts(zs, seeds) runs many in C++ threads (GIL released).")
+      .def(py::init<const std::string&, int, const std::optional<std::string>&,
+                    const std::string&>(),
+           py::arg("scenario") = "paper", py::arg("curriculum") = 3, py::arg("solver") = py::none(),
+           py::arg("layout") = "augmented",
+           "scenario: paper or reference; curriculum 1-3; solver: active-set (default) or "
+           "structured; layout: augmented (|z| = 13) or se3 (|z| = 4).")
+      .def("reset", &LaneChangeEnv::reset, py::arg("seed"),
+           "Draws the scenario of `seed` (hlmpc-eval's trial i uses trial_seed(seed, i)); "
+           "returns the initial observation (10,).")
+      .def("rollout", &LaneChangeEnv::rollout, py::arg("z"), py::arg("record") = false,
+           "Runs the episode of the last reset with decision z. Returns a dict: outcome, merged, "
+           "duration, steps, collision_steps, contact_speed_sq_sum, r_dv, r_lc (NaN in "
+           "curriculum 1), reward (the curriculum's: R_DV in 1, R_LC in 2 and 3); with "
+           "record=True also states (steps x 6), inputs (steps x 2) and traffic (per step, "
+           "obstacles x [x, y, heading, length, width, speed]).")
+      .def("rollouts", &LaneChangeEnv::rollouts, py::arg("zs"), py::arg("seeds"),
+           py::arg("threads") = 0,
+           "Runs the episodes of seeds[k] with decisions zs[k] (K x |z|) in C++ threads "
+           "(0: one per hardware thread); returns the K rollout dicts in order.")
+      .def_property_readonly("decision_size", &LaneChangeEnv::decision_size, "|z|")
+      .def_property_readonly("layout", &LaneChangeEnv::layout, "augmented or se3");
+
+  py::class_<hlmpc::PolicyFile>(m, "Policy",
+                                "A policy file's content: the network, its normalisation and "
+                                "output map, the training record.")
+      .def(
+          "decide",
+          [](const hlmpc::PolicyFile& f, const hlmpc::Observation& o) -> Eigen::VectorXd {
+            return f.policy.decide(o);
+          },
+          py::arg("observation"), "The decision z for an observation (10,).")
+      .def_property_readonly(
+          "layout",
+          [](const hlmpc::PolicyFile& f) {
+            return std::string(hlmpc::to_string(f.policy.layout()));
+          },
+          "augmented or se3")
+      .def_property_readonly(
+          "sizes", [](const hlmpc::PolicyFile& f) { return f.policy.network().sizes(); },
+          "the network's layer sizes")
+      .def_property(
+          "parameters",
+          [](const hlmpc::PolicyFile& f) -> Eigen::VectorXd {
+            return f.policy.network().parameters();
+          },
+          [](hlmpc::PolicyFile& f, const Eigen::VectorXd& p) {
+            f.policy.network().set_parameters(p);
+          },
+          "the flat parameter vector: layer by layer, the weight matrix (out x in, "
+          "column-major), then the bias")
+      .def_property_readonly(
+          "normalisation_mean",
+          [](const hlmpc::PolicyFile& f) -> Eigen::VectorXd {
+            return f.policy.normalisation().mean;
+          },
+          "observation mean used to normalise the network's input")
+      .def_property_readonly(
+          "normalisation_scale",
+          [](const hlmpc::PolicyFile& f) -> Eigen::VectorXd {
+            return f.policy.normalisation().scale;
+          },
+          "observation scale used to normalise the network's input")
+      .def(
+          "output_to_decision",
+          [](const hlmpc::PolicyFile& f, const Eigen::VectorXd& y, const hlmpc::Observation& o)
+              -> Eigen::VectorXd { return f.policy.output_map().apply(y, o); },
+          py::arg("y"), py::arg("observation"),
+          "The output map: the network's output y (|z|,) to the decision z.")
+      .def_property_readonly(
+          "training", [](const hlmpc::PolicyFile& f) { return to_python(f.training); },
+          "the training record (method, seed, options, ...)")
+      .def_property_readonly(
+          "has_optimiser", [](const hlmpc::PolicyFile& f) { return f.has_optimiser; },
+          "whether the file held Adam's state");
+  m.def("new_policy", &new_policy, py::arg("layout") = "augmented", py::arg("seed") = 1,
+        py::arg("hidden") = std::vector<int>{128, 128, 128, 128},
+        py::arg("output_map") = "relative", py::arg("scenario") = "paper",
+        "A freshly initialised policy as hlmpc-train starts one: the observation normalisation "
+        "of the three curricula, the output map (relative: hlmpc's; paper: the affine one), "
+        "PyTorch-style initialisation from `seed`.");
+  m.def("load_policy", &load_policy, py::arg("path"),
+        "Reads and checks a policy file (hlmpc-train's format, docs/learning.md).");
+  m.def("save_policy", &save_policy, py::arg("path"), py::arg("policy"),
+        py::arg("with_optimiser") = false,
+        "Writes a policy file atomically, in the format hlmpc-eval --policy loads.");
+}

@@ -1,0 +1,193 @@
+"""Tests of the hlmpc Python module against the command-line programs (run by CTest:
+PYTHONPATH=<build>/python HLMPC_BIN=<build>/bin python3 -m pytest python/tests)."""
+import json
+import os
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import hlmpc
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SOURCE = os.path.dirname(os.path.dirname(HERE))
+BIN = os.environ.get("HLMPC_BIN", os.path.join(SOURCE, "build", "bin"))
+INSTANCE = os.path.join(SOURCE, "tests", "data", "instance.json")
+BAD_INSTANCE = os.path.join(SOURCE, "tests", "data", "bad_instance.json")
+SHIPPED = os.path.join(SOURCE, "policies", "mpc-crl.json")
+
+
+def run(*args):
+    done = subprocess.run([os.path.join(BIN, args[0]), *args[1:]], capture_output=True,
+                          text=True, check=False)
+    return done
+
+
+def test_solve_agrees_with_hlmpc_solve():
+    with open(INSTANCE) as f:
+        instance = json.load(f)
+    for solver in (None, "structured"):
+        mine = hlmpc.solve(instance, solver=solver)
+        cli = json.loads(run("hlmpc-solve", *(["--solver", solver] if solver else []),
+                             INSTANCE).stdout)
+        assert mine["status"] == cli["status"] == "converged"
+        assert mine["iterations"] == cli["iterations"]
+        assert abs(mine["cost"] - cli["cost"]) <= 1e-12 * abs(cli["cost"])
+        assert mine["x"].shape == (51, 6) and mine["u"].shape == (50, 2)
+        np.testing.assert_allclose(mine["x"], np.array(cli["x"]), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(mine["u"], np.array(cli["u"]), rtol=0, atol=1e-12)
+
+
+def test_solve_accepts_numpy_arrays():
+    with open(INSTANCE) as f:
+        instance = json.load(f)
+    instance["x0"] = np.array(instance["x0"])
+    assert hlmpc.solve(instance)["status"] == "converged"
+
+
+def test_solve_bad_input_raises_with_the_cli_message():
+    with open(BAD_INSTANCE) as f:
+        bad = json.load(f)
+    cli = run("hlmpc-solve", BAD_INSTANCE)
+    assert cli.returncode == 2
+    with pytest.raises(ValueError) as error:
+        hlmpc.solve(bad)
+    assert str(error.value) in cli.stderr
+    assert 'z[11] = "x"' in str(error.value)
+    with pytest.raises(ValueError, match="solver"):
+        hlmpc.solve(bad[0], solver="simplex")
+
+
+@pytest.mark.parametrize("method", ["mpc-he", "mpc-crl"])
+def test_evaluate_agrees_with_hlmpc_eval(tmp_path, method):
+    out = tmp_path / "eval.json"
+    cli = run("hlmpc-eval", "--method", method, "--trials", "12", "--seed", "41", "--threads", "2",
+              "--json", str(out))
+    assert cli.returncode == 0, cli.stderr
+    expected = json.loads(out.read_text())
+    mine = hlmpc.evaluate(method, trials=12, seed=41, threads=2)
+    timing = {"wall_time_s", "mpc_solve_ms"}
+    assert set(mine) == set(expected)
+    assert {k: v for k, v in mine.items() if k not in timing} == \
+        {k: v for k, v in expected.items() if k not in timing}
+
+
+def test_evaluate_bad_arguments():
+    with pytest.raises(ValueError, match="method"):
+        hlmpc.evaluate("mpc-xx", trials=2, seed=1)
+    with pytest.raises(ValueError, match="trials"):
+        hlmpc.evaluate("mpc-he", trials=0, seed=1)
+    with pytest.raises(ValueError, match="curriculum"):
+        hlmpc.evaluate("mpc-he", trials=2, seed=1, curriculum=4)
+
+
+def test_env_rollout_matches_the_policy_evaluation():
+    policy = hlmpc.load_policy(SHIPPED)
+    env = hlmpc.LaneChangeEnv()
+    obs = env.reset(123)
+    assert obs.shape == (10,)
+    z = policy.decide(obs)
+    assert z.shape == (env.decision_size,)
+    result = env.rollout(z, record=True)
+    assert result["outcome"] in ("success", "collision", "timeout")
+    assert result["states"].shape == (result["steps"], 6)
+    assert result["inputs"].shape == (result["steps"], 2)
+    assert len(result["traffic"]) == result["steps"]
+    assert result["traffic"][0].shape[1] == 6
+    assert result["reward"] == result["r_lc"]
+    again = env.rollout(z)
+    assert "states" not in again
+    assert again["outcome"] == result["outcome"] and again["duration"] == result["duration"]
+
+
+def test_rollouts_same_outcomes_with_one_and_two_threads():
+    policy = hlmpc.load_policy(SHIPPED)
+    env = hlmpc.LaneChangeEnv()
+    seeds = list(range(100, 108))
+    zs = np.array([policy.decide(env.reset(s)) for s in seeds])
+    one = env.rollouts(zs, seeds, threads=1)
+    two = env.rollouts(zs, seeds, threads=2)
+    assert [r["outcome"] for r in one] == [r["outcome"] for r in two]
+    assert [r["duration"] for r in one] == [r["duration"] for r in two]
+    assert [r["reward"] for r in one] == [r["reward"] for r in two]
+
+
+def test_rollouts_run_in_parallel():
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core")
+    policy = hlmpc.load_policy(SHIPPED)
+    env = hlmpc.LaneChangeEnv()
+    seeds = list(range(200, 216))
+    zs = np.array([policy.decide(env.reset(s)) for s in seeds])
+    ratios = []
+    for _ in range(3):  # the machine is shared: the best of three
+        t = time.perf_counter()
+        env.rollouts(zs, seeds, threads=1)
+        one = time.perf_counter() - t
+        t = time.perf_counter()
+        env.rollouts(zs, seeds, threads=2)
+        two = time.perf_counter() - t
+        ratios.append(two / one)
+    assert min(ratios) < 0.85, ratios
+
+
+def test_env_bad_input():
+    env = hlmpc.LaneChangeEnv()
+    with pytest.raises(ValueError, match="reset"):
+        env.rollout(np.zeros(13))
+    env.reset(1)
+    with pytest.raises(ValueError, match="13"):
+        env.rollout(np.zeros(4))
+    with pytest.raises(ValueError, match="non-finite"):
+        env.rollout(np.full(13, np.nan))
+    with pytest.raises(ValueError, match="rows"):
+        env.rollouts(np.zeros((2, 13)), [1, 2, 3])
+    with pytest.raises(ValueError, match="scenario"):
+        hlmpc.LaneChangeEnv(scenario="moon")
+
+
+def test_policy_files_cross_between_python_and_cpp(tmp_path):
+    # C++ -> Python: the shipped file (written by hlmpc-policy) loads and decides.
+    policy = hlmpc.load_policy(SHIPPED)
+    assert policy.layout == "augmented"
+    assert policy.sizes == [10, 128, 128, 128, 128, 13]
+    assert policy.parameters.shape == (52621,)
+    # Python -> C++: a policy written here evaluates in hlmpc-eval exactly like the original.
+    path = tmp_path / "policy.json"
+    hlmpc.save_policy(str(path), policy)
+    ours = tmp_path / "ours.json"
+    theirs = tmp_path / "theirs.json"
+    assert run("hlmpc-eval", "--method", "mpc-crl", "--policy", str(path), "--trials", "8",
+               "--json", str(ours)).returncode == 0
+    assert run("hlmpc-eval", "--method", "mpc-crl", "--policy", SHIPPED, "--trials", "8",
+               "--json", str(theirs)).returncode == 0
+    a, b = json.loads(ours.read_text()), json.loads(theirs.read_text())
+    assert a["success"] == b["success"] and a["steps"] == b["steps"]
+    # Changed parameters survive the round trip and change the decision.
+    fresh = hlmpc.new_policy(seed=3)
+    obs = hlmpc.LaneChangeEnv().reset(9)
+    before = fresh.decide(obs)
+    fresh.parameters = fresh.parameters * 0.5
+    hlmpc.save_policy(str(path), fresh)
+    back = hlmpc.load_policy(str(path))
+    np.testing.assert_array_equal(back.parameters, fresh.parameters)
+    np.testing.assert_array_equal(back.decide(obs), fresh.decide(obs))
+    assert not np.array_equal(back.decide(obs), before)
+
+
+def test_policy_bad_paths(tmp_path):
+    with pytest.raises(ValueError, match="is a directory"):
+        hlmpc.load_policy(str(tmp_path))
+    empty = tmp_path / "empty.json"
+    empty.write_text("")
+    with pytest.raises(ValueError, match="is empty"):
+        hlmpc.load_policy(str(empty))
+    with pytest.raises(ValueError, match="does not exist"):
+        hlmpc.load_policy(str(tmp_path / "none.json"))
+    corrupt = tmp_path / "corrupt.json"
+    corrupt.write_text('{"format": "hlmpc-policy"}')
+    with pytest.raises(ValueError, match="policy file"):
+        hlmpc.load_policy(str(corrupt))
+    with pytest.raises(ValueError, match="parameter count = 3"):
+        hlmpc.new_policy().parameters = np.zeros(3)
