@@ -23,6 +23,26 @@ foreach(program eval episode train stress search policy)
   endif()
 endforeach()
 
+# MPI (optional, Debian's libopenmpi-dev): hlmpc-eval and hlmpc-train spread their episodes over
+# the ranks of mpirun or srun (hlmpc/distributed/, docs/distributed.md).
+option(HLMPC_WITH_MPI "Build hlmpc-eval and hlmpc-train with MPI where it is found" ON)
+set(HLMPC_HAVE_MPI OFF)
+if(HLMPC_WITH_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(HLMPC_HAVE_MPI ON)
+    foreach(program eval train)
+      target_link_libraries(hlmpc-${program} PRIVATE MPI::MPI_CXX)
+      target_compile_definitions(hlmpc-${program} PRIVATE HLMPC_HAVE_MPI=1)
+    endforeach()
+  endif()
+endif()
+message(STATUS "hlmpc: MPI for hlmpc-eval and hlmpc-train ${HLMPC_HAVE_MPI}")
+set(HLMPC_HAVE_MPI ${HLMPC_HAVE_MPI} PARENT_SCOPE)
+if(HLMPC_HAVE_MPI)
+  set(HLMPC_MPIEXEC ${MPIEXEC_EXECUTABLE} PARENT_SCOPE)
+endif()
+
 # The data the programs find beside their bin/ directory (programs/program_files.hpp): the
 # shipped policies and the plotting scripts, copied into the build tree and installed alike.
 file(GLOB hlmpc_shipped_policies CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/policies/*.json)

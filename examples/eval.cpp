@@ -101,13 +101,18 @@ int main(int argc, char** argv) {
       "Example: hlmpc-eval --method mpc-crl --trials 100 --seed 2026 --json crl.json --plot "
       "plots/crl\n");
   CLI11_PARSE(app, argc, argv);
+  std::unique_ptr<World> world;
   try {
+    world = start_world(argc, argv);
+    o.request.world = world.get();
+    const bool root = !world || world->root();
     prepare_output_file(o.json_path, "--json");
     prepare_output_directory(o.csv_dir, "--csv");
     prepare_output_directory(o.plot_dir, "--plot");
-    ProgressLine progress("trials", "trials");
-    o.request.progress = [&](int done, int total) { progress.update(done, total); };
+    ProgressLine progress(world && world->size() > 1 ? "rank 0's trials" : "trials", "trials");
+    if (root) o.request.progress = [&](int done, int total) { progress.update(done, total); };
     const hlmpc::Evaluation ev = run_evaluation(o.request);
+    if (!root) return 0;  // rank 0 reports and writes
     print_table(o, ev);
     const std::string summary = evaluation_summary(o.request, ev).dump(2) + "\n";
     if (!o.json_path.empty()) hlmpc::write_file_atomically(o.json_path, summary);
@@ -123,6 +128,7 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "hlmpc-eval: " << e.what() << "\n";
+    end_world_after_error(world.get(), 2);
     return 2;
   }
 }

@@ -7,7 +7,11 @@
 #include <functional>
 #include <optional>
 
+#include "program_mpi.hpp"
 #include "program_support.hpp"
+#if HLMPC_HAVE_MPI
+#include "hlmpc/distributed/evaluation.hpp"
+#endif
 
 namespace programs {
 
@@ -19,6 +23,9 @@ struct EvaluationRequest {
   int threads = 0;
   std::optional<double> flow_speed_std;    ///< paper scenario: replaces the flow speed's std
   std::function<void(int, int)> progress;  ///< (done, total), from the workers; may be empty
+  /// The MPI world to spread the trials over (null: this process runs them all). The whole
+  /// evaluation comes back on rank 0 only.
+  const World* world = nullptr;
 };
 
 /// Runs the evaluation. Throws std::invalid_argument for a request that cannot run.
@@ -46,6 +53,11 @@ inline hlmpc::Evaluation run_evaluation(const EvaluationRequest& r) {
     if (r.progress) eo.progress = r.progress;
     result = with_solver(r.common, problem, [&](const auto& solver) {
       return with_decision_source(r.common, problem.settings(), [&](const auto& decisions) {
+#if HLMPC_HAVE_MPI
+        if (r.world && r.world->size() > 1) {
+          return hlmpc::distributed::evaluate<Sc>(*r.world, settings, solver, decisions, eo);
+        }
+#endif
         return hlmpc::evaluate<Sc>(settings, solver, decisions, eo);
       });
     });

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "hlmpc/distributed/launch.hpp"
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
 #include "program_files.hpp"
@@ -152,8 +153,10 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
   std::string path = o.policy;
   if (path.empty()) {
     path = shipped_policy(command_name(o.method)).string();
-    std::fprintf(stderr, "%s: no --policy given, using the shipped policy %s\n", name.c_str(),
-                 path.c_str());
+    if (hlmpc::distributed::launched_rank() == 0) {  // once, not once per MPI rank
+      std::fprintf(stderr, "%s: no --policy given, using the shipped policy %s\n", name.c_str(),
+                   path.c_str());
+    }
   } else {
     check_input_file(path, "--policy");
   }

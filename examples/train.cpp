@@ -13,7 +13,11 @@
 #include <sstream>
 
 #include "hlmpc/io/atomic_file.hpp"
+#include "program_mpi.hpp"
 #include "program_support.hpp"
+#if HLMPC_HAVE_MPI
+#include "hlmpc/distributed/training.hpp"
+#endif
 
 namespace {
 
@@ -178,7 +182,9 @@ std::vector<std::string> read_rows(const fs::path& csv, long keep, double& wall)
 
 template <class Sc, class S>
 int train(const TrainOptions& o, const typename Sc::Settings& c3,
-          const typename S::Settings& solver_settings) {
+          const typename S::Settings& solver_settings, const World* world) {
+  // Every rank runs this loop; the rollouts are split over the ranks, rank 0 writes the files.
+  const bool root = !world || world->root();
   const hlmpc::LearnerPreset preset = learner_for(o);
   const std::vector<int> updates =
       parse_updates(o.updates, o.method, !o.fine_tune_from.empty(), preset);
@@ -214,8 +220,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     }
     start = state->training.at("updates_done").get<long>();
     rows = read_rows(dir / "training.csv", start, wall_offset);
-    std::fprintf(stderr, "resuming %s at update %ld of %ld\n", o.resume.c_str(), start,
-                 curriculum.total_updates());
+    if (root)
+      std::fprintf(stderr, "resuming %s at update %ld of %ld\n", o.resume.c_str(), start,
+                   curriculum.total_updates());
   } else if (!o.fine_tune_from.empty()) {
     const fs::path from = fs::path(o.fine_tune_from) / "policy.json";
     state.emplace(hlmpc::load_policy(from));
@@ -229,8 +236,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
       state->optimiser = hlmpc::Adam(state->policy.network().parameters().size(), preset.adam);
       state->has_optimiser = true;
     }
-    std::fprintf(stderr, "fine-tuning %s in SUMO for %ld updates\n", from.c_str(),
-                 curriculum.total_updates());
+    if (root)
+      std::fprintf(stderr, "fine-tuning %s in SUMO for %ld updates\n", from.c_str(),
+                   curriculum.total_updates());
   } else {
     const auto norm = hlmpc::normalisation_for(curriculum);
     auto policy = hlmpc::Policy::create(layout, norm, hlmpc::derive_seed(o.seed, 0x706f6c),
@@ -245,10 +253,14 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   hlmpc::TrainerOptions to = preset.trainer;
   to.seed = o.seed;
   to.threads = threads_for(o.sim, o.threads);
+#if HLMPC_HAVE_MPI
+  if (world && world->size() > 1) to.exchange = hlmpc::distributed::rollout_exchange(*world);
+#endif
   hlmpc::Trainer<Sc, S> trainer(S(problem, solver_settings), to);
 
   bool plot_ok = true;
   auto save = [&](long done) {
+    if (!root) return;
     std::string csv = csv_header(nz);
     for (const auto& r : rows) csv += r;
     hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
@@ -266,6 +278,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   for (long u = start; u < total; ++u) {
     const int si = curriculum.stage_at(u);
     const auto rec = trainer.update(state->policy, state->optimiser, curriculum.stages[si], u, si);
+#if HLMPC_HAVE_MPI
+    if (world && world->size() > 1) hlmpc::distributed::synchronise(*world, state->policy);
+#endif
     smoothed = std::isnan(smoothed) ? rec.reward : 0.8 * smoothed + 0.2 * rec.reward;
     const double wall =
         wall_offset + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -278,6 +293,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     const long done = u + 1;
     const bool stage_end = done == total || curriculum.stage_at(done) != si;
     if (done % o.checkpoint_every == 0 || stage_end) save(done);
+    if (!root) continue;
     if (stage_end) {
       hlmpc::save_policy(out / ("policy_" + names[si] + ".json"), *state);
     }
@@ -287,6 +303,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     }
   }
   if (start >= total) save(total);
+  if (!root) return 0;
   hlmpc::save_policy(out / "policy.json", *state);
   std::printf("%s: %ld updates, final smoothed reward %.2f; wrote %s/policy.json\n",
               display_name(o.method).c_str(), total, smoothed, o.out.c_str());
@@ -400,7 +417,9 @@ int main(int argc, char** argv) {
     std::cerr << "hlmpc-train: --out DIR is required (or --resume DIR)\n";
     return 2;
   }
+  std::unique_ptr<World> world;
   try {
+    world = start_world(argc, argv);
     CommonOptions common;
     common.scenario = o.scenario;
     common.sim = o.sim;
@@ -414,14 +433,15 @@ int main(int argc, char** argv) {
       if (o.solver == "structured") {
         hlmpc::StructuredSolverSettings ss;
         ss.max_iterations = o.max_iterations;
-        return train<Sc, hlmpc::StructuredSolver<Car>>(o, c3, ss);
+        return train<Sc, hlmpc::StructuredSolver<Car>>(o, c3, ss, world.get());
       }
       hlmpc::ActiveSetSolverSettings as;
       as.max_iterations = o.max_iterations;
-      return train<Sc, hlmpc::ActiveSetSolver<Car>>(o, c3, as);
+      return train<Sc, hlmpc::ActiveSetSolver<Car>>(o, c3, as, world.get());
     });
   } catch (const std::exception& e) {
     std::cerr << "\nhlmpc-train: " << e.what() << "\n";
+    end_world_after_error(world.get(), 2);
     return 2;
   }
 }

@@ -14,7 +14,7 @@ case "${1:-}" in
   "") packages+=(doctest-dev libbenchmark-dev coinor-libipopt-dev doxygen
                  clang libclang-rt-14-dev sumo
                  python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
-                 python3-torch) ;;
+                 python3-torch libopenmpi-dev openmpi-bin) ;;
   *) echo "install-deps.sh: unknown option '$1' (use --main or nothing)" >&2; exit 2 ;;
 esac
 missing=()

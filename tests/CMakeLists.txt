@@ -157,6 +157,22 @@ if(HLMPC_BUILD_EXAMPLES)
   endif()
 endif()
 
+# MPI: 2 ranks against 1 process (evaluation, training), and a rank killed mid-run.
+if(HLMPC_HAVE_MPI AND HLMPC_BUILD_EXAMPLES)
+  foreach(what eval train resume)
+    add_test(NAME mpi_${what} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh ${what}
+             ${HLMPC_MPIEXEC} ${PROJECT_BINARY_DIR}/bin ${CMAKE_CURRENT_BINARY_DIR}/mpi_${what})
+    set_tests_properties(mpi_${what} PROPERTIES PASS_REGULAR_EXPRESSION "same|byte-identical"
+                         RUN_SERIAL TRUE TIMEOUT 300)
+  endforeach()
+  if(HLMPC_HAVE_SUMO)
+    add_test(NAME mpi_eval_sumo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh eval-sumo
+             ${HLMPC_MPIEXEC} ${PROJECT_BINARY_DIR}/bin ${CMAKE_CURRENT_BINARY_DIR}/mpi_eval_sumo)
+    set_tests_properties(mpi_eval_sumo PROPERTIES PASS_REGULAR_EXPRESSION "same" RUN_SERIAL TRUE
+                         TIMEOUT 300)
+  endif()
+endif()
+
 # The Python module: pytest against the programs, and the PyTorch training example.
 if(HLMPC_HAVE_PYTHON_MODULE AND HLMPC_BUILD_EXAMPLES)
   set(python_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python;HLMPC_BIN=${PROJECT_BINARY_DIR}/bin")

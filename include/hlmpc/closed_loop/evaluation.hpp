@@ -24,6 +24,9 @@ struct EvaluationOptions {
   int trials = 100;        ///< number of episodes
   std::uint64_t seed = 1;  ///< trial i plays the scenario sampled from `trial_seed(seed, i)`
   int threads = 0;         ///< worker threads; 0: one per hardware thread
+  /// Index of the first trial: the evaluation runs trials first_trial .. first_trial + trials - 1
+  /// (a share of a larger evaluation, as hlmpc/distributed/ hands each process).
+  int first_trial = 0;
   EpisodeOptions episode;  ///< per-episode options
   /// Called after each finished trial with (finished, total), from a worker thread, serialised.
   std::function<void(int, int)> progress;
@@ -103,6 +106,8 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
   using M = typename S::Model;
   detail::require(options.trials >= 0, "trials", options.trials, "must be non-negative");
   detail::require(options.threads >= 0, "threads", options.threads, "must be non-negative");
+  detail::require(options.first_trial >= 0, "first_trial", options.first_trial,
+                  "must be non-negative");
   scenario.validate();
   const auto t0 = std::chrono::steady_clock::now();
   Evaluation ev;
@@ -120,7 +125,7 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
   parallel_for(ev.trials.size(), threads, [&](int w, std::size_t i) {
     Worker& worker = *workers[w];
     TrialRecord& rec = ev.trials[i];
-    rec.trial = static_cast<int>(i);
+    rec.trial = options.first_trial + static_cast<int>(i);
     rec.seed = trial_seed(options.seed, rec.trial);
     Sc sc(scenario, rec.seed);
     rec.z = decisions.decide(observe(sc, sc.ego_start()));

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -48,6 +49,14 @@ struct TrainerOptions {
   /// outcome (the perturbed ones are skipped: they cannot change the reward).
   bool nominal_rollout_always = true;
   EpisodeOptions episode;  ///< per-rollout options
+  /// Spreads an update's rollouts over processes (hlmpc/distributed/): called with the number
+  /// of rollouts, a function that runs rollouts [begin, end) into `summaries` (in this
+  /// process's threads), and `summaries` itself, which it must leave complete on return. Empty:
+  /// every rollout runs here.
+  std::function<void(std::size_t count,
+                     const std::function<void(std::size_t begin, std::size_t end)>& run,
+                     std::vector<RewardContext::EpisodeSummary>& summaries)>
+      exchange;
 
   /// Spec §5's update exactly: one scenario, 13 one-sided perturbations eps_j ~ N(0, 1) of z.
   static TrainerOptions paper() { return {}; }
@@ -160,10 +169,18 @@ class Trainer {
       for (int p = 0; p < rollouts; ++p) tasks.push_back({k, p});
     }
     std::vector<RewardContext::EpisodeSummary> summaries(tasks.size());
-    run_parallel(tasks.size(), [&](Worker& w, std::size_t i) {
-      const Sample& s = samples[tasks[i].sample];
-      summaries[i] = rollout(w, stage, s.seed, s.points[tasks[i].point], policy.layout());
-    });
+    const auto run = [&](std::size_t begin, std::size_t end) {
+      run_parallel(end - begin, [&](Worker& w, std::size_t j) {
+        const std::size_t i = begin + j;
+        const Sample& s = samples[tasks[i].sample];
+        summaries[i] = rollout(w, stage, s.seed, s.points[tasks[i].point], policy.layout());
+      });
+    };
+    if (options_.exchange) {
+      options_.exchange(tasks.size(), run, summaries);
+    } else {
+      run(0, tasks.size());
+    }
     rec.rollouts = static_cast<int>(tasks.size());
 
     // Rewards of every point of every sample, in order.
