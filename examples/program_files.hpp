@@ -78,10 +78,16 @@ inline void check_input_file(const std::string& path, const std::string& option)
   }
 }
 
-/// hlmpc's data directory (the shipped policies and the plotting scripts): $HLMPC_DATA_DIR if set,
-/// else share/hlmpc beside the program's bin/ directory, which is where both the build tree and
-/// an installed prefix keep them.
+/// hlmpc's data directory (the shipped policies and the plotting scripts): the override if set,
+/// else $HLMPC_DATA_DIR if set, else share/hlmpc beside the program's bin/ directory, which is
+/// where both the build tree and an installed prefix keep them.
+inline fs::path& data_directory_override() {
+  static fs::path where;  // set by an embedding (the Python module) that knows better
+  return where;
+}
+
 inline fs::path data_directory() {
+  if (!data_directory_override().empty()) return data_directory_override();
   if (const char* env = std::getenv("HLMPC_DATA_DIR"); env && *env) return fs::path(env);
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);

@@ -14,7 +14,8 @@ if(NOT pybind11_FOUND OR NOT Python3_FOUND)
 endif()
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-pybind11_add_module(hlmpc_python MODULE hlmpc_module.cpp)
+# NO_EXTRAS: no link-time optimisation, whose serial LTRANS jobs cost CI a minute.
+pybind11_add_module(hlmpc_python MODULE NO_EXTRAS hlmpc_module.cpp)
 set_target_properties(hlmpc_python PROPERTIES OUTPUT_NAME hlmpc
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_link_libraries(hlmpc_python PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json

@@ -71,7 +71,7 @@ void set_data_directory() {
        p = p.parent_path()) {
     if (fs::is_directory(p / "share" / "hlmpc" / "policies", ec)) {
       if (!std::getenv("HLMPC_DATA_DIR"))
-        ::setenv("HLMPC_DATA_DIR", (p / "share" / "hlmpc").c_str(), 0);
+        programs::data_directory_override() = p / "share" / "hlmpc";
       return;
     }
     if (p == p.root_path()) return;

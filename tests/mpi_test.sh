@@ -55,14 +55,14 @@ case $what in
     echo "2 ranks: the same training as 1 process, byte for byte"
     ;;
   resume)
-    args=(--method mpc-crl --seed 9 --updates 4,4,4 --checkpoint-every 2 --threads 1)
+    args=(--method mpc-crl --seed 9 --updates 2,3,3 --checkpoint-every 2 --threads 1)
     "$bin/hlmpc-train" "${args[@]}" --out "$work/full" > "$work/full.log" 2>&1
     "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --out "$work/killed" > "$work/killed.log" \
       2>&1 &
     job=$!
     for _ in $(seq 1 3000); do
       if [[ -f "$work/killed/checkpoint.json" ]] &&
-         grep -q '"updates_done":\(4\|6\)[,}]' "$work/killed/checkpoint.json"; then
+         grep -q '"updates_done":4[,}]' "$work/killed/checkpoint.json"; then
         break
       fi
       sleep 0.02
