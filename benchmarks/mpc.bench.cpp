@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hlmpc/hlmpc.hpp"
+#include "hlmpc/testing/lane_change_instances.hpp"
 #ifdef HLMPC_HAVE_IPOPT
 #include "hlmpc/solvers/ipopt_solver.hpp"
 #endif
@@ -17,18 +18,7 @@ namespace {
 using Car = hlmpc::DynamicBicycle;
 
 hlmpc::MpcInstance<Car> lane_change_instance(int seed) {
-  std::mt19937_64 rng(static_cast<unsigned>(seed));
-  std::normal_distribution<double> normal(0, 1);
-  std::uniform_real_distribution<double> unit(0, 1);
-  hlmpc::MpcInstance<Car> in;
-  const double chance_x = 50 + 10 * normal(rng), chance_v = 4 * unit(rng);
-  in.x0 << 30 + 2.5 * normal(rng), -2.5, 0, 3 + 5 * unit(rng), 0, 0;
-  in.x_goal << chance_x, 2.5, 0, chance_v, 0, 0;
-  Eigen::VectorXd z(13);
-  z << chance_x - 5 + 2 * normal(rng), -2.5 + 2 * unit(rng), 0.1 * normal(rng), 3 + 5 * unit(rng),
-      0, 0, unit(rng), unit(rng), unit(rng), unit(rng), unit(rng), unit(rng), 1 + 2 * unit(rng);
-  in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, hlmpc::MpcSettings<Car>{});
-  return in;
+  return hlmpc::testing::lane_change_instance(static_cast<unsigned>(seed));
 }
 
 void percentiles(benchmark::State& state, std::vector<double>& ms, std::vector<double>& its) {
@@ -112,6 +102,35 @@ void warm_closed_loop(benchmark::State& state) {
   state.counters["closed_loop_cost"] = executed_cost / static_cast<double>(state.iterations());
 }
 
+#ifdef HLMPC_HAVE_IPOPT
+// Cold-start optimality: on 60 instances not in the timed cold set (seeds 1000-1059), the
+// fraction whose converged cost is at most IPOPT's (cold, its default tolerance) x (1 + 1e-4),
+// and the median and largest relative excess (issue 14's target: 95 %).
+template <class S>
+void cold_optimality(benchmark::State& state) {
+  const hlmpc::MpcProblem<Car> problem;
+  auto solver = make_solver<S>(problem);
+  hlmpc::IpoptSolver<Car> ipopt(problem);
+  constexpr int count = 60;
+  std::vector<double> excess;
+  for (auto _ : state) {
+    excess.clear();
+    for (int i = 0; i < count; ++i) {
+      const auto in = lane_change_instance(1000 + i);
+      const double reference = ipopt.solve(in).cost;
+      const double cost = solver.solve(in).cost;
+      excess.push_back((cost - reference) / std::abs(reference));
+    }
+  }
+  std::sort(excess.begin(), excess.end());
+  const auto within =
+      std::count_if(excess.begin(), excess.end(), [](double e) { return e <= 1e-4; });
+  state.counters["within_1e-4"] = static_cast<double>(within) / count;
+  state.counters["median_excess"] = excess[count / 2];
+  state.counters["worst_excess"] = excess.back();
+}
+#endif
+
 }  // namespace
 
 BENCHMARK_TEMPLATE(cold, hlmpc::StructuredSolver<Car>)->Unit(benchmark::kMillisecond);
@@ -135,6 +154,12 @@ BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::NloptSolver<Car>)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 #ifdef HLMPC_HAVE_IPOPT
+BENCHMARK_TEMPLATE(cold_optimality, hlmpc::StructuredSolver<Car>)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_TEMPLATE(cold_optimality, hlmpc::ActiveSetSolver<Car>)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_TEMPLATE(cold, hlmpc::IpoptSolver<Car>)->Unit(benchmark::kMillisecond)->Iterations(16);
 BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::IpoptSolver<Car>)
     ->Unit(benchmark::kMillisecond)

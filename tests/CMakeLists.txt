@@ -13,7 +13,11 @@ set(HLMPC_TEST_SOURCES
   learning/learning.test.cpp
 )
 
-add_executable(hlmpc_tests test_main.cpp ${HLMPC_TEST_SOURCES})
+# doctest's main(), compiled once for every test program.
+add_library(hlmpc_test_main OBJECT test_main.cpp)
+target_link_libraries(hlmpc_test_main PRIVATE doctest::doctest)
+
+add_executable(hlmpc_tests $<TARGET_OBJECTS:hlmpc_test_main> ${HLMPC_TEST_SOURCES})
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(hlmpc_tests PRIVATE hlmpc::hlmpc doctest::doctest nlohmann_json::nlohmann_json
                                           hlmpc_warnings)
@@ -200,7 +204,7 @@ endif()
 
 # The optional IPOPT back end.
 if(HLMPC_HAVE_IPOPT)
-  add_executable(hlmpc_ipopt_tests test_main.cpp solvers/ipopt.test.cpp)
+  add_executable(hlmpc_ipopt_tests $<TARGET_OBJECTS:hlmpc_test_main> solvers/ipopt.test.cpp)
   target_link_libraries(hlmpc_ipopt_tests PRIVATE hlmpc_ipopt doctest::doctest hlmpc_warnings)
   target_include_directories(hlmpc_ipopt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   doctest_discover_tests(hlmpc_ipopt_tests TEST_PREFIX "ipopt: ")
@@ -212,7 +216,7 @@ endif()
 
 # The tests that run threads, as a small program of their own for ThreadSanitizer builds.
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
-  add_executable(hlmpc_parallel_tests test_main.cpp closed_loop/closed_loop.test.cpp
+  add_executable(hlmpc_parallel_tests $<TARGET_OBJECTS:hlmpc_test_main> closed_loop/closed_loop.test.cpp
                                       learning/learning.test.cpp)
   target_link_libraries(hlmpc_parallel_tests PRIVATE hlmpc::hlmpc doctest::doctest
                                                      nlohmann_json::nlohmann_json hlmpc_warnings)
@@ -222,7 +226,7 @@ endif()
 # Counts heap allocations with a replaced operator new, so it is a program of its own. Not in
 # sanitizer builds: the sanitizers replace operator new themselves.
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
-  add_executable(hlmpc_allocation_tests test_main.cpp solvers/no_allocation.test.cpp)
+  add_executable(hlmpc_allocation_tests $<TARGET_OBJECTS:hlmpc_test_main> solvers/no_allocation.test.cpp)
   target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc::hlmpc doctest::doctest hlmpc_warnings)
   target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # GCC 12 pairs the replaced operator new with the free() inside the replaced delete when it
@@ -235,7 +239,7 @@ endif()
 
 # The SUMO co-simulation, where SUMO is installed (.ci/run installs it).
 if(HLMPC_HAVE_SUMO)
-  add_executable(hlmpc_sumo_tests test_main.cpp sumo/sumo.test.cpp)
+  add_executable(hlmpc_sumo_tests $<TARGET_OBJECTS:hlmpc_test_main> sumo/sumo.test.cpp)
   target_link_libraries(hlmpc_sumo_tests PRIVATE hlmpc_sumo doctest::doctest hlmpc_warnings)
   doctest_discover_tests(hlmpc_sumo_tests)
 endif()

@@ -287,3 +287,41 @@ TEST_CASE("active-set solver: a warm start from an unrelated plan still reaches 
   CHECK(converged == 4);
   CHECK(compared >= 2);
 }
+
+TEST_CASE("both Riccati solvers start a cold solve from given inputs, and check them") {
+  const hlmpc::MpcProblem<Car> problem;
+  std::mt19937_64 rng(11);
+  const auto in = hlmpc_test::random_instance(rng, problem.settings());
+  hlmpc::ActiveSetSolver<Car> active_set(problem);
+  hlmpc::StructuredSolver<Car> structured(problem);
+  const auto reference = active_set.solve(in);
+  REQUIRE(reference.status == hlmpc::Status::converged);
+  SUBCASE("from a solution, each solver stays there") {
+    const auto& a = active_set.solve(in, reference.u);
+    CHECK(a.status == hlmpc::Status::converged);
+    CHECK(a.cost == doctest::Approx(reference.cost).epsilon(1e-8));
+    const auto& s = structured.solve(in, reference.u);
+    CHECK(s.status == hlmpc::Status::converged);
+    CHECK(s.cost == doctest::Approx(reference.cost).epsilon(1e-6));
+  }
+  SUBCASE("inputs outside the bounds are projected into them") {
+    const hlmpc::InputTrajectory<Car> wild =
+        hlmpc::InputTrajectory<Car>::Constant(Car::nu, problem.horizon(), 1e3);
+    CHECK(active_set.solve(in, wild).status == hlmpc::Status::converged);
+    CHECK(structured.solve(in, wild).status == hlmpc::Status::converged);
+  }
+  SUBCASE("a wrong size or a non-finite entry is refused with its place") {
+    const hlmpc::InputTrajectory<Car> short_plan =
+        hlmpc::InputTrajectory<Car>::Zero(Car::nu, problem.horizon() - 1);
+    CHECK_THROWS_WITH_AS(active_set.solve(in, short_plan),
+                         doctest::Contains("initial inputs: 2 x 49, expected 2 x 50"),
+                         hlmpc::invalid_argument);
+    hlmpc::InputTrajectory<Car> nan_plan =
+        hlmpc::InputTrajectory<Car>::Zero(Car::nu, problem.horizon());
+    nan_plan(1, 7) = NAN;
+    CHECK_THROWS_WITH_AS(structured.solve(in, nan_plan), doctest::Contains("u(1, 7) = nan"),
+                         hlmpc::invalid_argument);
+    // The refused start leaves nothing behind: the next cold solve is the usual one.
+    CHECK(active_set.solve(in).cost == doctest::Approx(reference.cost).epsilon(1e-12));
+  }
+}

@@ -2,6 +2,7 @@
 
 #include "../mpc_fixtures.hpp"
 #include "hlmpc/solvers/ipopt_solver.hpp"
+#include "hlmpc/testing/lane_change_instances.hpp"
 
 using hlmpc_test::Car;
 
@@ -39,4 +40,38 @@ TEST_CASE("IPOPT handles an initial state outside the road") {
   const auto& r = ipopt.solve(in);
   CHECK(r.status == hlmpc::Status::converged);
   CHECK(r.constraint_violation == doctest::Approx(1.0));
+}
+
+// Issue 14's cold-start optimality check, on instances of the benchmark's distribution that the
+// benchmark does not use. The default solver's cold solves and IPOPT's end in different local
+// minima of the same problem (bang-bang steering sequences): started at IPOPT's optimum, the
+// default solver stays in its basin, so the excess measures the basin a cold start falls into,
+// not a convergence failure. What holds, and is checked: every
+// cold solve converges, within 5e-3 of IPOPT's cost. The fraction within 1e-4 (target 95 %, not
+// met: docs/mpc.md) is reported, as by the benchmark.
+TEST_CASE("cold starts: the default solver against IPOPT on 30 benchmark instances") {
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::IpoptSolver<Car> ipopt(problem);
+  int within = 0;
+  double worst = -1;
+  constexpr int count = 30;
+  for (int i = 0; i < count; ++i) {
+    CAPTURE(i);
+    const auto in = hlmpc::testing::lane_change_instance(static_cast<unsigned>(5000 + i));
+    const auto reference = ipopt.solve(in);
+    REQUIRE(reference.status == hlmpc::Status::converged);
+    const auto& cold = solver.solve(in);
+    REQUIRE(cold.status == hlmpc::Status::converged);
+    const double excess = (cold.cost - reference.cost) / std::abs(reference.cost);
+    CHECK(excess < 5e-3);
+    worst = std::max(worst, excess);
+    if (excess <= 1e-4) ++within;
+    // Started at IPOPT's optimum, the default solver stays in its basin: the criterion holds.
+    const auto& from_ipopt = solver.solve(in, reference.u);
+    CHECK(from_ipopt.status == hlmpc::Status::converged);
+    CHECK((from_ipopt.cost - reference.cost) / std::abs(reference.cost) <= 1e-4);
+  }
+  MESSAGE("cold costs within 1e-4 of IPOPT's: " << within << " of " << count << ", largest excess "
+                                                << worst);
 }

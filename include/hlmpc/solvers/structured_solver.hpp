@@ -16,7 +16,11 @@
 #include "hlmpc/core/numerical_diff.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
-#include "hlmpc/solvers/stage_terms.hpp"
+#include "hlmpc/solvers/detail/interior_point_step.hpp"
+#include "hlmpc/solvers/detail/line_search.hpp"
+#include "hlmpc/solvers/detail/riccati.hpp"
+#include "hlmpc/solvers/detail/solve_frame.hpp"
+#include "hlmpc/solvers/detail/stage_terms.hpp"
 #include "hlmpc/solvers/structured_solver_settings.hpp"
 
 namespace hlmpc {
@@ -40,17 +44,18 @@ namespace hlmpc {
 /// const auto& next = solver.solve(instance_one_step_later, hlmpc::WarmStart::shifted);
 /// @endcode
 template <VehicleModel M>
-class StructuredSolver {
+class StructuredSolver : private detail::InteriorPointStep<M> {
+  using Step = detail::InteriorPointStep<M>;
+
  public:
   using Model = M;                            ///< the vehicle model
   using Settings = StructuredSolverSettings;  ///< solver settings
 
   /// A solver for `problem`, with storage for its horizon.
   explicit StructuredSolver(MpcProblem<M> problem, Settings settings = {})
-      : problem_(std::move(problem)), settings_(settings) {
+      : Step(problem.settings()), problem_(std::move(problem)), settings_(settings) {
     settings_.validate();
     const int n = problem_.horizon();
-    stages_.resize(n + 1);
     result_.x.resize(M::nx, n + 1);
     result_.u.resize(M::nu, n);
   }
@@ -68,6 +73,16 @@ class StructuredSolver {
   const SolveResult<M>& result() const { return result_; }
   /// Forgets the previous solution: the next warm start falls back to a cold one.
   void reset() { has_solution_ = false; }
+
+  /// Solves one instance from a cold start at the given inputs (projected into their bounds),
+  /// for example another controller's plan; throws hlmpc::invalid_argument on a non-finite entry
+  /// or a trajectory of the wrong size.
+  const SolveResult<M>& solve(const MpcInstance<M>& instance,
+                              const InputTrajectory<M>& initial_inputs) {
+    detail::require_initial_inputs<M>(initial_inputs, horizon());
+    const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
+    return solve(instance, WarmStart::cold);
+  }
 
   /// Solves one instance; throws hlmpc::invalid_argument on a non-finite or negative entry.
   /// Non-convergence and numerical failure are statuses of the returned result.
@@ -88,74 +103,23 @@ class StructuredSolver {
 
  private:
   using Clock = std::chrono::steady_clock;
-  static constexpr int nx = M::nx;
-  static constexpr int nu = M::nu;
-  static constexpr int na = nx + nu;  // augmented state [x_k; u_{k-1}]
-  static constexpr int iy = M::lateral_position_index;
-  using Xv = Eigen::Matrix<double, nx, 1>;
-  using Uv = Eigen::Matrix<double, nu, 1>;
-  using Zv = Eigen::Matrix<double, na, 1>;
-  using Pm = Eigen::Matrix<double, na, na>;
-  using Soft = Eigen::Matrix<double, 4, 1>;  // e1 = s_hi - (p_y - max), e2 = s_hi,
-                                             // e3 = s_lo - (min - p_y), e4 = s_lo
-
-  struct Stage {
-    // Primal iterate: x_k (k = 0..N), u_k (k < N), road slacks (k >= 1).
-    Xv x = Xv::Zero();
-    Uv u = Uv::Zero();
-    double s_hi = 0, s_lo = 0;
-    // Dual iterate of the inequalities, and their distances to the bounds.
-    Uv lam_lo = Uv::Zero(), lam_hi = Uv::Zero();
-    Soft eta = Soft::Zero();
-    Uv d_lo = Uv::Ones(), d_hi = Uv::Ones();
-    Soft e = Soft::Ones();
-    // Linearisation: x_{k+1} ~ f(x_k, u_k) + A dx + B du; defect c = f(x_k, u_k) - x_{k+1}.
-    StateJacobian<M> a;
-    InputJacobian<M> b;
-    Xv c = Xv::Zero();
-    // Cost gradient (cost only, for the merit slope) and the barrier-modified QP data.
-    Xv gx_cost = Xv::Zero();
-    Uv gv_cost = Uv::Zero(), gu_cost = Uv::Zero();
-    Xv hxx = Xv::Zero();  // diagonal state Hessian incl. the eliminated soft terms
-    Uv hvv = Uv::Zero();  // diagonal Hessian in u_{k-1}
-    Uv huu = Uv::Zero();  // diagonal input Hessian incl. barrier
-    Xv qx = Xv::Zero();
-    Uv qv = Uv::Zero(), qu = Uv::Zero();
-    double gs_hi = 0, gs_lo = 0;  // slack gradients for the slack recovery
-    // Riccati factorisation.
-    Pm p_mat = Pm::Zero();
-    Zv p_vec = Zv::Zero();
-    Eigen::Matrix<double, nu, na> quz;
-    Eigen::Matrix<double, nu, nu> quu_inv;
-    // Dynamics curvature (exact Hessian) and the costate of x_{k+1}.
-    Xv costate = Xv::Zero();
-    Eigen::Matrix<double, nx, nx> curv_xx = Eigen::Matrix<double, nx, nx>::Zero();
-    Eigen::Matrix<double, nu, nx> curv_ux = Eigen::Matrix<double, nu, nx>::Zero();
-    Eigen::Matrix<double, nu, nu> curv_uu = Eigen::Matrix<double, nu, nu>::Zero();
-    Eigen::Matrix<double, nu, na> gain;
-    Uv feedforward = Uv::Zero();
-    // Step.
-    Xv dx = Xv::Zero();
-    Uv du = Uv::Zero();
-    double ds_hi = 0, ds_lo = 0;
-    Uv dlam_lo = Uv::Zero(), dlam_hi = Uv::Zero();
-    Soft deta = Soft::Zero();
-    Uv dd_lo = Uv::Zero(), dd_hi = Uv::Zero();
-    Soft de = Soft::Zero();
-    // Predictor step kept for the corrector.
-    Uv aff_dlam_lo = Uv::Zero(), aff_dlam_hi = Uv::Zero(), aff_dd_lo = Uv::Zero(),
-       aff_dd_hi = Uv::Zero();
-    Soft aff_deta = Soft::Zero(), aff_de = Soft::Zero();
-    // Diagonal of the tracking weight at this stage, for the current instance.
-    Xv tracking_weight = Xv::Zero();
-    // Trial point of the line search.
-    Xv x_trial;
-    Uv u_trial;
-    double s_hi_trial = 0, s_lo_trial = 0;
-  };
-
-  const MpcSettings<M>& ms() const { return problem_.settings(); }
-  int horizon() const { return problem_.horizon(); }
+  using Step::apply;
+  using Step::assemble;
+  using Step::forward;
+  using Step::horizon;
+  using Step::iy;
+  using Step::mean_complementarity;
+  using Step::ms;
+  using Step::nu;
+  using Step::nx;
+  using Step::soft_distances;
+  using Step::stages_;
+  using Step::step_is_finite;
+  using Step::step_limits;
+  using typename Step::Soft;
+  using typename Step::Stage;
+  using typename Step::Uv;
+  using typename Step::Xv;
 
   // ---------------------------------------------------------------- start point
   void initialise(WarmStart start) {
@@ -182,7 +146,13 @@ class StructuredSolver {
     const Uv margin = 1e-4 * (ms().input_upper - ms().input_lower);
     for (int k = 0; k < n; ++k) {
       Uv& u = stages_[k].u;
-      if (!warm) u.setZero();
+      if (!warm) {
+        if (initial_inputs_ != nullptr) {
+          u = initial_inputs_->col(k);
+        } else {
+          u.setZero();
+        }
+      }
       u = u.cwiseMax(ms().input_lower + margin).cwiseMin(ms().input_upper - margin);
     }
     stages_[0].x = in_->x0;
@@ -247,13 +217,6 @@ class StructuredSolver {
     }
     const double range = (ms().input_upper - ms().input_lower).mean();
     return std::isfinite(g) ? 1e-3 * g * range : 1.0;
-  }
-
-  void soft_distances(double py, double s_hi, double s_lo, Soft& e) const {
-    e(0) = s_hi - (py - ms().lateral_max);
-    e(1) = s_hi;
-    e(2) = s_lo - (ms().lateral_min - py);
-    e(3) = s_lo;
   }
 
   // ---------------------------------------------------------------- main loop
@@ -344,38 +307,6 @@ class StructuredSolver {
     return std::max({stationarity / scale, complementarity / scale, defect});
   }
 
-  // Builds the barrier-modified gradient for complementarity targets tau (predictor: tau = 0).
-  // Hessians (with sigma = lambda / d) are built when `with_hessian`.
-  template <class TauU, class TauS>
-  void assemble(const TauU& tau_u, const TauS& tau_s, bool with_hessian) {
-    const int n = horizon();
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = stages_[k];
-      s.qx = s.gx_cost;
-      s.qv = s.gv_cost;
-      if (k < n) {
-        const Uv tl = tau_u(k, 0), th = tau_u(k, 1);
-        s.qu = s.gu_cost - tl.cwiseQuotient(s.d_lo) + th.cwiseQuotient(s.d_hi);
-        if (with_hessian) {
-          s.huu += s.lam_lo.cwiseQuotient(s.d_lo) + s.lam_hi.cwiseQuotient(s.d_hi);
-        }
-      }
-      if (k >= 1) {
-        const Soft tau = tau_s(k);
-        const Soft sig = s.eta.cwiseQuotient(s.e);
-        const double rho = ms().road_penalty;
-        s.gs_hi = rho - tau(0) / s.e(0) - tau(1) / s.e(1);
-        s.gs_lo = rho - tau(2) / s.e(2) - tau(3) / s.e(3);
-        const double hi_sum = sig(0) + sig(1), lo_sum = sig(2) + sig(3);
-        s.qx(iy) += tau(0) / s.e(0) + sig(0) * s.gs_hi / hi_sum - tau(2) / s.e(2) -
-                    sig(2) * s.gs_lo / lo_sum;
-        if (with_hessian) {
-          s.hxx(iy) += sig(0) * sig(1) / hi_sum + sig(2) * sig(3) / lo_sum;
-        }
-      }
-    }
-  }
-
   // Curvature of the dynamics weighted by the costates (symmetrised).
   void dynamics_curvature() {
     detail::stage_dynamics_curvature(problem_.model(), ms().dt, stages_);
@@ -385,164 +316,8 @@ class StructuredSolver {
   // `regularisation` is added to the input and state Hessians. Returns false when an input
   // Hessian is not positive definite.
   bool riccati(bool with_factor, double regularisation = 0.0) {
-    const int n = horizon();
-    {
-      Stage& t = stages_[n];
-      if (with_factor) {
-        t.p_mat.setZero();
-        t.p_mat.template topLeftCorner<nx, nx>().diagonal() = t.hxx;
-      }
-      t.p_vec.setZero();
-      t.p_vec.template head<nx>() = t.qx;
-    }
-    for (int k = n - 1; k >= 0; --k) {
-      Stage& s = stages_[k];
-      const Stage& t = stages_[k + 1];
-      const auto pxx = t.p_mat.template topLeftCorner<nx, nx>();
-      const auto pvx = t.p_mat.template bottomLeftCorner<nu, nx>();
-      const auto pvv = t.p_mat.template bottomRightCorner<nu, nu>();
-      // y = p' + P' c with c = [c_x; 0].
-      const Zv y = t.p_vec + t.p_mat.template leftCols<nx>() * s.c;
-      if (with_factor) {
-        const Eigen::Matrix<double, nu, nx> bp = s.b.transpose() * pxx + pvx;
-        // G' P' G with G = [B; I]: B' Pxx B + Pvx B + (Pvx B)' + Pvv.
-        const Eigen::Matrix<double, nu, nu> pvx_b = pvx * s.b;
-        Eigen::Matrix<double, nu, nu> quu = bp * s.b + pvx_b.transpose() + pvv;
-        quu.diagonal() += s.huu;
-        s.quz.template leftCols<nx>() = bp * s.a;
-        s.quz.template rightCols<nu>() = Eigen::Matrix<double, nu, nu>::Zero();
-        s.quz.template rightCols<nu>().diagonal() = -s.hvv;
-        if (exact_) {
-          quu += s.curv_uu;
-          s.quz.template leftCols<nx>() += s.curv_ux;
-        }
-        quu.diagonal().array() += regularisation;
-        const Eigen::LLT<Eigen::Matrix<double, nu, nu>> llt(quu);
-        if (llt.info() != Eigen::Success) return false;
-        s.quu_inv = quu.inverse();
-        s.gain = -s.quu_inv * s.quz;
-        if (k > 0) {
-          s.p_mat.setZero();
-          s.p_mat.template topLeftCorner<nx, nx>() = s.a.transpose() * pxx * s.a;
-          s.p_mat.template topLeftCorner<nx, nx>().diagonal() += s.hxx;
-          if (exact_) s.p_mat.template topLeftCorner<nx, nx>() += s.curv_xx;
-          s.p_mat.template topLeftCorner<nx, nx>().diagonal().array() += regularisation;
-          s.p_mat.template bottomRightCorner<nu, nu>().diagonal() = s.hvv;
-          s.p_mat.noalias() += s.quz.transpose() * s.gain;
-          s.p_mat = 0.5 * (s.p_mat + s.p_mat.transpose()).eval();
-        }
-      }
-      const Uv qu = s.qu + s.b.transpose() * y.template head<nx>() + y.template tail<nu>();
-      s.feedforward = -s.quu_inv * qu;
-      if (k > 0) {
-        s.p_vec.template head<nx>() = s.qx + s.a.transpose() * y.template head<nx>();
-        s.p_vec.template tail<nu>() = s.qv;
-        s.p_vec.noalias() += s.quz.transpose() * s.feedforward;
-      }
-    }
-    return true;
-  }
-
-  // Forward pass: primal step, slack and dual recovery, for complementarity targets tau.
-  template <class TauU, class TauS>
-  void forward(const TauU& tau_u, const TauS& tau_s) {
-    const int n = horizon();
-    Zv dz = Zv::Zero();
-    for (int k = 0; k < n; ++k) {
-      Stage& s = stages_[k];
-      s.dx = dz.template head<nx>();
-      s.du = s.gain * dz + s.feedforward;
-      s.dd_lo = s.du;
-      s.dd_hi = -s.du;
-      const Uv tl = tau_u(k, 0), th = tau_u(k, 1);
-      s.dlam_lo = tl.cwiseQuotient(s.d_lo) - s.lam_lo -
-                  s.lam_lo.cwiseQuotient(s.d_lo).cwiseProduct(s.dd_lo);
-      s.dlam_hi = th.cwiseQuotient(s.d_hi) - s.lam_hi -
-                  s.lam_hi.cwiseQuotient(s.d_hi).cwiseProduct(s.dd_hi);
-      Zv next;
-      next.template head<nx>() = s.a * s.dx + s.b * s.du + s.c;
-      next.template tail<nu>() = s.du;
-      dz = next;
-    }
-    stages_[n].dx = dz.template head<nx>();
-    for (int k = 1; k <= n; ++k) {
-      Stage& s = stages_[k];
-      const Soft tau = tau_s(k);
-      const Soft sig = s.eta.cwiseQuotient(s.e);
-      const double dpy = s.dx(iy);
-      s.ds_hi = (-s.gs_hi + sig(0) * dpy) / (sig(0) + sig(1));
-      s.ds_lo = (-s.gs_lo - sig(2) * dpy) / (sig(2) + sig(3));
-      s.de(0) = s.ds_hi - dpy;
-      s.de(1) = s.ds_hi;
-      s.de(2) = s.ds_lo + dpy;
-      s.de(3) = s.ds_lo;
-      s.deta = tau.cwiseQuotient(s.e) - s.eta - sig.cwiseProduct(s.de);
-    }
-  }
-
-  // Largest step in (0, 1] keeping v + alpha dv >= (1 - fraction) v.
-  template <class V, class D>
-  static double max_step(const V& v, const D& dv, double fraction, double alpha) {
-    for (int i = 0; i < v.size(); ++i) {
-      if (dv(i) < 0) alpha = std::min(alpha, -fraction * v(i) / dv(i));
-    }
-    return alpha;
-  }
-
-  void step_limits(double fraction, double& alpha_primal, double& alpha_dual) const {
-    alpha_primal = 1.0;
-    alpha_dual = 1.0;
-    const int n = horizon();
-    for (int k = 0; k <= n; ++k) {
-      const Stage& s = stages_[k];
-      if (k < n) {
-        alpha_primal = max_step(s.d_lo, s.dd_lo, fraction, alpha_primal);
-        alpha_primal = max_step(s.d_hi, s.dd_hi, fraction, alpha_primal);
-        alpha_dual = max_step(s.lam_lo, s.dlam_lo, fraction, alpha_dual);
-        alpha_dual = max_step(s.lam_hi, s.dlam_hi, fraction, alpha_dual);
-      }
-      if (k >= 1) {
-        alpha_primal = max_step(s.e, s.de, fraction, alpha_primal);
-        alpha_dual = max_step(s.eta, s.deta, fraction, alpha_dual);
-      }
-    }
-  }
-
-  // Mean complementarity after a step of the given lengths (0, 0: at the current iterate; the
-  // step arrays are then not read, so stale values cannot leak in).
-  double mean_complementarity(double alpha_primal, double alpha_dual) const {
-    const int n = horizon();
-    if (alpha_primal == 0.0 && alpha_dual == 0.0) {
-      double sum = 0;
-      int m = 0;
-      for (int k = 0; k <= n; ++k) {
-        const Stage& s = stages_[k];
-        if (k < n) {
-          sum += s.d_lo.dot(s.lam_lo) + s.d_hi.dot(s.lam_hi);
-          m += 2 * nu;
-        }
-        if (k >= 1) {
-          sum += s.e.dot(s.eta);
-          m += 4;
-        }
-      }
-      return sum / m;
-    }
-    double sum = 0;
-    int m = 0;
-    for (int k = 0; k <= n; ++k) {
-      const Stage& s = stages_[k];
-      if (k < n) {
-        sum += (s.d_lo + alpha_primal * s.dd_lo).dot(s.lam_lo + alpha_dual * s.dlam_lo);
-        sum += (s.d_hi + alpha_primal * s.dd_hi).dot(s.lam_hi + alpha_dual * s.dlam_hi);
-        m += 2 * nu;
-      }
-      if (k >= 1) {
-        sum += (s.e + alpha_primal * s.de).dot(s.eta + alpha_dual * s.deta);
-        m += 4;
-      }
-    }
-    return sum / m;
+    return detail::riccati<true>(stages_, with_factor, exact_, regularisation,
+                                 detail::NoFixedInputs{});
   }
 
   // One Mehrotra predictor-corrector Newton step with a merit line search.
@@ -649,25 +424,13 @@ class StructuredSolver {
     alpha_dual = ad;
     // The forward pass projects inputs and slacks into the fraction-to-boundary region itself, so
     // the primal step is not cut to the linear step limit (a projected search, as in box-DDP).
-    const double alpha = line_search(1.0, target, fraction);
-    return alpha;
+    return line_search(target, fraction);
   }
 
   double hessian_scale() const {
     double m = 1.0;
-    for (const Stage& s : stages_) m = std::max({m, s.hxx.maxCoeff(), s.huu.maxCoeff()});
+    for (const Stage& s : stages_) m = std::max({m, s.hx.maxCoeff(), s.huu.maxCoeff()});
     return m;
-  }
-
-  bool step_is_finite() const {
-    for (const Stage& s : stages_) {
-      if (!s.dx.allFinite() || !s.du.allFinite() || !s.deta.allFinite() ||
-          !std::isfinite(s.ds_hi) || !std::isfinite(s.ds_lo) || !s.dlam_lo.allFinite() ||
-          !s.dlam_hi.allFinite()) {
-        return false;
-      }
-    }
-    return true;
   }
 
   // Barrier objective (cost + rho * slacks - mu * sum log distances) of the trial point.
@@ -694,25 +457,17 @@ class StructuredSolver {
     return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
   }
 
-  // Nonlinear forward pass (as in DDP): the inputs follow the step with the Riccati feedback on
-  // the deviation of the simulated states, so every iterate satisfies the dynamics exactly; the
+  // Nonlinear forward pass (as in DDP), so every iterate satisfies the dynamics exactly; the
   // inputs and slacks stay within the fraction-to-boundary of their bounds.
   void trial_rollout(double alpha, double fraction) {
     const int n = horizon();
     const double keep = 1.0 - fraction;
-    Zv dz = Zv::Zero();
-    stages_[0].x_trial = in_->x0;
-    for (int k = 0; k < n; ++k) {
-      Stage& s = stages_[k];
-      if (k > 0) {
-        dz.template head<nx>() = s.x_trial - s.x;
-        dz.template tail<nu>() = stages_[k - 1].u_trial - stages_[k - 1].u;
-      }
-      Uv u = s.u + alpha * s.feedforward + s.gain * dz;
-      u = u.cwiseMax(ms().input_lower + keep * s.d_lo).cwiseMin(ms().input_upper - keep * s.d_hi);
-      s.u_trial = u;
-      stages_[k + 1].x_trial = problem_.model().step(s.x_trial, u, ms().dt);
-    }
+    detail::feedback_rollout(problem_.model(), ms().dt, in_->x0, alpha, stages_,
+                             [&](int k, const Uv& u) -> Uv {
+                               const Stage& s = stages_[k];
+                               return u.cwiseMax(ms().input_lower + keep * s.d_lo)
+                                   .cwiseMin(ms().input_upper - keep * s.d_hi);
+                             });
     for (int k = 1; k <= n; ++k) {
       Stage& s = stages_[k];
       const Soft sig = s.eta.cwiseQuotient(s.e);
@@ -729,7 +484,7 @@ class StructuredSolver {
 
   // Backtracking on the barrier objective along the nonlinear forward pass (Armijo, with an
   // allowance for round-off once the predicted decrease is below it).
-  double line_search(double alpha_max, double mu, double fraction) {
+  double line_search(double mu, double fraction) {
     const int n = horizon();
     double slope = 0, phi0 = 0;
     for (int k = 0; k <= n; ++k) {
@@ -749,13 +504,12 @@ class StructuredSolver {
       }
     }
     phi0 = trial_objective(mu);
-    const double roundoff = 1e-12 * std::abs(phi0);
-    double alpha = alpha_max;
-    for (int i = 0; i <= settings_.max_line_search; ++i, alpha *= 0.5) {
-      trial_rollout(alpha, fraction);
-      const double phi = trial_objective(mu);
-      if (phi <= phi0 + 1e-4 * alpha * std::min(slope, 0.0) + roundoff) return alpha;
-    }
+    const double alpha =
+        detail::backtracking(phi0, slope, settings_.max_line_search, [&](double a) {
+          trial_rollout(a, fraction);
+          return trial_objective(mu);
+        });
+    if (alpha > 0) return alpha;
     // No decrease: keep the current iterate (the caller sees a zero step).
     for (Stage& s : stages_) {
       s.x_trial = s.x;
@@ -766,27 +520,6 @@ class StructuredSolver {
     return 0.0;
   }
 
-  void apply(double alpha_dual) {
-    const int n = horizon();
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = stages_[k];
-      s.x = s.x_trial;
-      if (k < n) {
-        s.u = s.u_trial;
-        s.d_lo = s.u - ms().input_lower;
-        s.d_hi = ms().input_upper - s.u;
-        s.lam_lo += alpha_dual * s.dlam_lo;
-        s.lam_hi += alpha_dual * s.dlam_hi;
-      }
-      if (k >= 1) {
-        s.s_hi = s.s_hi_trial;
-        s.s_lo = s.s_lo_trial;
-        soft_distances(s.x(iy), s.s_hi, s.s_lo, s.e);
-        s.eta += alpha_dual * s.deta;
-      }
-    }
-  }
-
   void fail(std::string why) {
     result_.status = Status::failed;
     result_.message = std::move(why);
@@ -794,9 +527,9 @@ class StructuredSolver {
 
   MpcProblem<M> problem_;
   Settings settings_;
-  std::vector<Stage> stages_;
   SolveResult<M> result_;
   const MpcInstance<M>* in_ = nullptr;
+  const InputTrajectory<M>* initial_inputs_ = nullptr;  // of a cold solve, when given
   double kkt_ = NAN;
   double regularisation_ = 0.0;
   double kkt_scale_ = 1.0;

@@ -1,17 +1,12 @@
 /// @file
-/// Stage-wise pieces shared by the Riccati-based solvers: cost derivatives, the costate-weighted
-/// dynamics curvature, trial costs, the guarded solve and the result assembly.
+/// Stage-wise cost and curvature terms of the Riccati-based solvers: the cost's derivatives, the
+/// costate-weighted dynamics curvature (exact Hessian) and a trial point's stage cost.
 #pragma once
 
-#include <chrono>
-#include <cmath>
-#include <exception>
-#include <string>
+#include <Eigen/Core>
 
-#include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/core/numerical_diff.hpp"
 #include "hlmpc/mpc/problem.hpp"
-#include "hlmpc/mpc/solve_result.hpp"
 
 namespace hlmpc::detail {
 
@@ -82,58 +77,6 @@ void add_trial_stage_cost(double& value, const MpcSettings<M>& set, const MpcIns
     value += s.u_trial.dot(set.input_weight.cwiseProduct(s.u_trial)) +
              du.dot(set.input_rate_weight.cwiseProduct(du));
   }
-}
-
-// Runs a solve: `run` throws hlmpc::invalid_argument for bad input (passed on); any other
-// exception becomes a failed status with its message, as does one from `finish`, after which the
-// result's states are NaN and `has_solution` is cleared.
-template <class M, class Run, class Finish>
-void guarded_solve(SolveResult<M>& result, std::chrono::steady_clock::time_point t0,
-                   bool& has_solution, Run&& run, Finish&& finish) {
-  const auto failed = [&](const std::exception& e) {
-    result.status = Status::failed;
-    result.message = std::string("exception during the solve: ") + e.what();
-  };
-  try {
-    run();
-  } catch (const invalid_argument&) {
-    throw;
-  } catch (const std::exception& e) {
-    failed(e);
-  }
-  try {
-    finish();
-  } catch (const std::exception& e) {
-    failed(e);
-    result.x.setConstant(NAN);
-    has_solution = false;
-    result.solve_time =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-}
-
-// Fills `result` from the stages' inputs: their rollout from x_0 (NaN if the inputs are not
-// finite), cost, road violation, residual (NaN for a failed solve) and solve time. Returns whether
-// it holds a solution that may warm-start the next solve.
-template <class M, class Stages>
-bool finish_result(const MpcProblem<M>& problem, const MpcInstance<M>& in, const Stages& stages,
-                   double kkt, std::chrono::steady_clock::time_point t0, SolveResult<M>& result) {
-  const int n = problem.horizon();
-  for (int k = 0; k < n; ++k) result.u.col(k) = stages[k].u;
-  if (result.u.allFinite()) {
-    problem.rollout(in.x0, result.u, result.x);
-  } else {
-    result.x.setConstant(NAN);
-  }
-  result.cost = problem.cost(in, result.x, result.u);
-  result.constraint_violation = problem.max_road_violation(result.x);
-  result.kkt_residual = result.status == Status::failed ? NAN : kkt;
-  if (result.status != Status::failed && !result.x.allFinite()) {
-    result.status = Status::failed;
-    result.message = "the rollout of the solution is not finite";
-  }
-  result.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return result.status != Status::failed;
 }
 
 }  // namespace hlmpc::detail
