@@ -6,9 +6,9 @@
 #   all        asan and tsan
 #              and, where SUMO is installed, the SUMO co-simulation's tests (hlmpc_sumo_tests; leaks
 #              inside SUMO's own libraries suppressed: scripts/lsan-sumo.supp)
-#   ci         what CI runs within its time budget: asan without its five slowest cases (solver
-#              stress, SLSQP cold start, and the three threaded tests, which tsan covers), and
-#              tsan on the two determinism tests
+#   ci         what CI runs within its time budget: asan without its six slowest cases (solver
+#              stress, SLSQP cold start, the decision search's end-to-end case, and the three
+#              threaded tests, which tsan covers), and tsan on the two determinism tests
 # Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +16,7 @@ what=${1:-all}
 jobs=${HLMPC_JOBS:-$(nproc)}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
 export TSAN_OPTIONS=halt_on_error=1
-slow='SLSQP from a cold start*,stress: extreme*,evaluation: same seed*,curricula*,training is deterministic*'
+slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*'
 if [[ $what == asan || $what == all || $what == ci ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs" --target hlmpc_tests
