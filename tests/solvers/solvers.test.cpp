@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "../mpc_fixtures.hpp"
+#include "hlmpc/testing/lane_change_instances.hpp"
 
 using hlmpc_test::Car;
 
@@ -309,4 +310,24 @@ TEST_CASE("stress: extreme random instances give a status, finite plans and inpu
     }
   }
   CHECK(converged > 0);
+}
+
+TEST_CASE("structured solver without the second-order corrector: fewer cold iterations") {
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::StructuredSolverSettings centred;
+  centred.second_order_correction = false;
+  hlmpc::StructuredSolver<Car> with_corrector(problem), without(problem, centred);
+  int iterations_with = 0, iterations_without = 0;
+  for (unsigned seed = 0; seed < 16; ++seed) {
+    CAPTURE(seed);
+    const auto in = hlmpc::testing::lane_change_instance(seed);
+    iterations_with += with_corrector.solve(in).iterations;
+    const auto& r = without.solve(in);
+    REQUIRE(r.status == hlmpc::Status::converged);
+    CHECK(r.kkt_residual <= 1e-6);
+    iterations_without += r.iterations;
+  }
+  // The benchmark's cold set (docs/mpc.md: 23.5 against 38.4 per solve; with the corrector,
+  // instance 7 stops at the 200-iteration cap).
+  CHECK(iterations_without < iterations_with);
 }

@@ -337,7 +337,8 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
     for (int attempt = 0;; ++attempt) {
       exact_ = want_exact && attempt <= exact_attempts;
       // A real-time iteration takes the plain barrier step directly: one attempt, no retries.
-      const bool corrector = attempt == 0 && !settings_.real_time_iteration;
+      const bool corrector =
+          attempt == 0 && !settings_.real_time_iteration && settings_.second_order_correction;
       double alpha_dual = 0;
       const double alpha = try_step(mu, alpha_dual, corrector);
       if (alpha < 0) return false;
@@ -347,7 +348,10 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
         if (regularisation_ < 1e-9 * hessian_scale()) regularisation_ = 0.0;
         return true;
       }
-      if (attempt >= 1) regularisation_ = std::max(1e-6 * hessian_scale(), 10.0 * regularisation_);
+      // (Without the corrector, attempt 0 was already the plain step.)
+      if (attempt >= 1 || !settings_.second_order_correction) {
+        regularisation_ = std::max(1e-6 * hessian_scale(), 10.0 * regularisation_);
+      }
     }
   }
 

@@ -25,6 +25,10 @@ struct StructuredSolverSettings {
   bool real_time_iteration = false;  ///< one iteration per solve (SQP-RTI), for warm closed loops
   double initial_barrier = 1.0;      ///< cold-start barrier, relative to the cost gradient
   double warm_barrier = 1e-2;        ///< warm-start barrier floor, relative to the cost gradient
+  /// Mehrotra's second-order term in each step's corrector; without it the step is the centred
+  /// Newton step: a third fewer iterations from a cold start on the benchmark's lane changes,
+  /// but slower or no convergence on harder instances (docs/mpc.md).
+  bool second_order_correction = true;
   double fraction_to_boundary = 0.995;  ///< how close a step may go to an inequality bound
   int max_line_search = 30;             ///< backtracking steps on the merit function
 
