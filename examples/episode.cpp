@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
   std::string out;
   add_common_options(app, o);
   add_solver_option(app, o);
+  add_decision_period_option(app, o);
   app.add_option("--seed", seed, "evaluation seed (as in hlmpc-eval)")->capture_default_str();
   app.add_option("--trial", trial, "trial index of that evaluation")
       ->check(CLI::NonNegativeNumber)
@@ -93,15 +94,21 @@ int main(int argc, char** argv) {
       const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
       Sc scenario(settings, hlmpc::trial_seed(seed, trial));
       Eigen::VectorXd z;
+      std::vector<std::pair<double, Eigen::VectorXd>> decisions;  // (time, z) of each decision
       hlmpc::EpisodeOptions eo;
       eo.record = true;
       const hlmpc::Episode<Car> ep = with_solver(o, problem, [&](auto& solver) {
         hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
         return with_decision_source(o, problem.settings(), [&](const auto& d) {
           using Layout = typename std::decay_t<decltype(d)>::Layout;
-          z = d.decide(hlmpc::observe(scenario, scenario.ego_start()));
-          const auto tracking = Layout::template tracking<Car>(z, problem.settings());
-          return hlmpc::run_episode(scenario, controller, tracking, eo);
+          eo.decision_period = decision_period_for(o, d);
+          auto decide = [&](const hlmpc::Observation& obs, double t) {
+            const Eigen::VectorXd zt = hlmpc::decide_at(d, obs, t);
+            if (t == 0.0) z = zt;
+            decisions.push_back({t, zt});
+            return hlmpc::decision_tracking<Layout, Car>(zt, problem.settings(), t);
+          };
+          return hlmpc::run_episode(scenario, controller, decide, eo);
         });
       });
 
@@ -137,6 +144,15 @@ int main(int argc, char** argv) {
           std::vector<double>(scenario.lane_lines().begin(), scenario.lane_lines().end());
       scene["lateral_bounds"] = {problem.settings().lateral_min, problem.settings().lateral_max};
       scene["z"] = std::vector<double>(z.data(), z.data() + z.size());
+      scene["decision_period"] = std::isfinite(eo.decision_period)
+                                     ? nlohmann::json(eo.decision_period)
+                                     : nlohmann::json("once");
+      nlohmann::json taken = nlohmann::json::array();
+      for (const auto& [time, zt] : decisions) {
+        taken.push_back(
+            {{"t", time}, {"z", std::vector<double>(zt.data(), zt.data() + zt.size())}});
+      }
+      scene["decisions"] = taken;
       scene["input_bounds"] = {
           {problem.settings().input_lower(0), problem.settings().input_upper(0)},
           {problem.settings().input_lower(1), problem.settings().input_upper(1)}};

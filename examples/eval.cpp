@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
   EvalOptions o;
   add_common_options(app, o.request.common);
   add_solver_option(app, o.request.common);
+  add_decision_period_option(app, o.request.common);
   app.add_option("--trials", o.request.trials, "number of trials")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();

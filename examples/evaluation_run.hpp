@@ -53,6 +53,9 @@ inline hlmpc::Evaluation run_evaluation(const EvaluationRequest& r) {
     if (r.progress) eo.progress = r.progress;
     result = with_solver(r.common, problem, [&](const auto& solver) {
       return with_decision_source(r.common, problem.settings(), [&](const auto& decisions) {
+        hlmpc::EvaluationOptions eo_with_period = eo;
+        eo_with_period.episode.decision_period = decision_period_for(r.common, decisions);
+        const hlmpc::EvaluationOptions& eo = eo_with_period;
 #if HLMPC_HAVE_MPI
         if (r.world && r.world->size() > 1) {
           return hlmpc::distributed::evaluate<Sc>(*r.world, settings, solver, decisions, eo);
@@ -77,6 +80,11 @@ inline nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc
   j["solver"] = r.common.solver;
   if (r.common.sim == "sumo") j["road"] = r.common.road;
   j["curriculum"] = r.common.curriculum;
+  const double period = ev.trials.empty() ? hlmpc::decide_once : ev.decision_period;
+  j["decision_period"] = std::isfinite(period) ? nlohmann::json(period) : nlohmann::json("once");
+  long decisions = 0;
+  for (const auto& t : ev.trials) decisions += t.decisions;
+  j["decisions_per_episode"] = ev.trials.empty() ? 0.0 : double(decisions) / ev.trials.size();
   if (r.flow_speed_std) j["flow_speed_std"] = *r.flow_speed_std;
   j["trials"] = ev.trials.size();
   j["seed"] = r.seed;

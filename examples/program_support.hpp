@@ -86,7 +86,57 @@ struct CommonOptions {
   int curriculum = 3;
   int max_iterations = 200;
   std::string solver = "active-set";
+  /// Seconds between decisions, "once", or "policy": the policy file's own period (once for
+  /// MPC-HE and for policy files before version 3).
+  std::string decision_period = "policy";
 };
+
+/// A --decision-period value ("once" or positive seconds) as a period; throws
+/// std::invalid_argument naming the bad value.
+inline double parse_decision_period(const std::string& text) {
+  if (text == "once") return hlmpc::decide_once;
+  std::size_t used = 0;
+  double v = NAN;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(v) || v <= 0) {
+    throw std::invalid_argument("--decision-period " + text +
+                                ": must be \"once\" or a positive number of seconds");
+  }
+  return v;
+}
+
+/// The decision period an episode of `source` runs with under the options: --decision-period,
+/// or, by default, the period the policy was trained with (once for MPC-HE).
+template <class D>
+double decision_period_for(const CommonOptions& o, const D& source) {
+  if (o.decision_period != "policy") return parse_decision_period(o.decision_period);
+  if constexpr (requires { source.policy->schedule(); }) {
+    return source.policy->schedule().period;
+  } else {
+    return hlmpc::decide_once;
+  }
+}
+
+/// `--decision-period`, for the programs that run closed loops with a decision source.
+inline void add_decision_period_option(CLI::App& app, CommonOptions& o) {
+  app.add_option("--decision-period", o.decision_period,
+                 "seconds between decisions of z, once (the paper: z held from t = 0), or policy "
+                 "(the period the policy was trained with; once for mpc-he)")
+      ->check([](const std::string& v) {
+        if (v == "policy") return std::string();
+        try {
+          parse_decision_period(v);
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      })
+      ->capture_default_str();
+}
 
 /// `--solver`, for the programs that run closed loops with either real-time solver.
 inline void add_solver_option(CLI::App& app, CommonOptions& o) {

@@ -51,6 +51,9 @@ struct TrainOptions {
   std::optional<std::string> output_map;
   std::optional<double> learning_rate;
   std::optional<int> decay_every;
+  std::optional<std::string> decision_period;
+  std::optional<std::string> redecision_estimator;
+  std::optional<double> parameter_std;
 };
 
 // The preset with the command line's overrides applied.
@@ -73,6 +76,17 @@ hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
   if (o.output_map) p.relative_output_map = *o.output_map == "relative";
   if (o.learning_rate) p.adam.learning_rate = *o.learning_rate;
   if (o.decay_every) p.adam.decay_every = *o.decay_every;
+  if (o.decision_period) {
+    const double period = parse_decision_period(*o.decision_period);
+    p.schedule = std::isfinite(period) ? hlmpc::DecisionSchedule::every(period)
+                                       : hlmpc::DecisionSchedule::once();
+  }
+  if (o.redecision_estimator) {
+    t.redecision_estimator = *o.redecision_estimator == "parameter"
+                                 ? hlmpc::RedecisionEstimator::parameter
+                                 : hlmpc::RedecisionEstimator::output;
+  }
+  if (o.parameter_std) t.parameter_std = *o.parameter_std;
   if (t.central_differences && t.estimator == hlmpc::GradientEstimator::antithetic) {
     throw std::invalid_argument(
         "--central applies to --estimator coordinate, not to the antithetic estimator");
@@ -129,29 +143,35 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
                              const std::vector<int>& updates, const std::vector<std::string>& names,
                              long done) {
   const hlmpc::TrainerOptions& t = p.trainer;
-  return {{"method", display_name(o.method)},
-          {"preset", p.name},
-          {"solver", o.solver},
-          {"estimator",
-           t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
-          {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
-          {"directions", t.directions},
-          {"perturbation_std", t.perturbation_std},
-          {"rank_shaping", t.rank_shaping},
-          {"output_map", p.relative_output_map ? "relative" : "paper"},
-          {"learning_rate", p.adam.learning_rate},
-          {"decay_every", p.adam.decay_every},
-          {"scenario", o.scenario},
-          {"sim", o.sim},
-          {"road", o.road},
-          {"fine_tuned_from", o.fine_tune_from},
-          {"seed", o.seed},
-          {"stage_names", names},
-          {"stage_updates", updates},
-          {"updates_done", done},
-          {"central_differences", t.central_differences},
-          {"scenarios_per_update", t.scenarios_per_update},
-          {"max_iterations", o.max_iterations}};
+  return {
+      {"method", display_name(o.method)},
+      {"preset", p.name},
+      {"solver", o.solver},
+      {"estimator",
+       t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
+      {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
+      {"directions", t.directions},
+      {"perturbation_std", t.perturbation_std},
+      {"rank_shaping", t.rank_shaping},
+      {"output_map", p.relative_output_map ? "relative" : "paper"},
+      {"learning_rate", p.adam.learning_rate},
+      {"decay_every", p.adam.decay_every},
+      {"scenario", o.scenario},
+      {"sim", o.sim},
+      {"road", o.road},
+      {"fine_tuned_from", o.fine_tune_from},
+      {"seed", o.seed},
+      {"stage_names", names},
+      {"stage_updates", updates},
+      {"updates_done", done},
+      {"decision_period",
+       p.schedule.redecides() ? nlohmann::json(p.schedule.period) : nlohmann::json("once")},
+      {"redecision_estimator",
+       t.redecision_estimator == hlmpc::RedecisionEstimator::parameter ? "parameter" : "output"},
+      {"parameter_std", t.parameter_std},
+      {"central_differences", t.central_differences},
+      {"scenarios_per_update", t.scenarios_per_update},
+      {"max_iterations", o.max_iterations}};
 }
 
 std::string csv_header(int nz) {
@@ -212,7 +232,13 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     const nlohmann::json expected = training_json(o, preset, updates, names, 0);
     for (const auto& [key, value] : expected.items()) {
       if (key == "updates_done" || key == "stage_names") continue;
-      const nlohmann::json got = state->training.value(key, nlohmann::json());
+      // Checkpoints written before decisions were re-decided lack these keys: they decided once.
+      const nlohmann::json before_redecisions = key == "decision_period" ? nlohmann::json("once")
+                                                : key == "redecision_estimator"
+                                                    ? nlohmann::json("output")
+                                                : key == "parameter_std" ? nlohmann::json(0.02)
+                                                                         : nlohmann::json();
+      const nlohmann::json got = state->training.value(key, before_redecisions);
       if (got != expected[key]) {
         throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
                                     got.dump() + ", this run's is " + expected[key].dump());
@@ -240,9 +266,11 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
       std::fprintf(stderr, "fine-tuning %s in SUMO for %ld updates\n", from.c_str(),
                    curriculum.total_updates());
   } else {
-    const auto norm = hlmpc::normalisation_for(curriculum);
+    const auto norm = hlmpc::normalisation_for(curriculum, 2000, preset.schedule.frame);
+    const double lane_y = Sc(curriculum.stages.front().scenario, 0).ego_start().y;
     auto policy = hlmpc::Policy::create(layout, norm, hlmpc::derive_seed(o.seed, 0x706f6c),
-                                        preset.output_map(layout));
+                                        preset.output_map(layout, lane_y));
+    policy.set_schedule(preset.schedule);
     const auto np = policy.network().parameters().size();
     state.emplace(hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np, preset.adam), {}});
   }
@@ -396,6 +424,28 @@ int main(int argc, char** argv) {
          "--decay-every", [&o](int v) { o.decay_every = v; },
          "learning rate x 0.96 every this many updates (paper 32, hlmpc 10)")
       ->check(CLI::Range(1, 1000000));
+  app.add_option_function<std::string>(
+         "--decision-period", [&o](const std::string& v) { o.decision_period = v; },
+         "seconds between the policy's decisions during an episode, or once (z held from t = 0, "
+         "the paper; docs/learning.md)")
+      ->check([](const std::string& v) {
+        try {
+          parse_decision_period(v);
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      });
+  app.add_option_function<std::string>(
+         "--redecision-estimator", [&o](const std::string& v) { o.redecision_estimator = v; },
+         "re-deciding policies: output (noise on the network's output at every decision, "
+         "through each decision's tape) or parameter (one perturbation of the weights per "
+         "rollout, ES style)")
+      ->check(CLI::IsMember({"output", "parameter"}));
+  app.add_option_function<double>(
+         "--parameter-std", [&o](double v) { o.parameter_std = v; },
+         "--redecision-estimator parameter: the noise on the weights (0.02)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--plot", o.plot,
                "draw the reward curves (Fig. 2) into DIR/rewards.png at each checkpoint and at "
                "the end (needs Python with matplotlib)");

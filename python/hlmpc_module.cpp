@@ -140,12 +140,29 @@ programs::CommonOptions common_options(const std::string& method, const std::str
   return o;
 }
 
+std::string decision_period_text(const py::object& period) {
+  if (py::isinstance<py::str>(period)) return period.cast<std::string>();
+  const double v = period.cast<double>();
+  if (std::isinf(v) && v > 0) return "once";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
 py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
                     const std::optional<std::string>& policy, int curriculum,
                     const std::string& scenario, const std::optional<std::string>& solver,
-                    int threads) {
+                    int threads, const py::object& decision_period) {
   programs::EvaluationRequest r;
   r.common = common_options(method, scenario, curriculum, solver, policy);
+  r.common.decision_period = decision_period_text(decision_period);
+  if (r.common.decision_period != "policy") {
+    try {
+      programs::parse_decision_period(r.common.decision_period);
+    } catch (const std::invalid_argument& e) {
+      throw py::value_error(e.what());
+    }
+  }
   r.trials = trials;
   r.seed = seed;
   r.threads = threads;
@@ -154,7 +171,15 @@ py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
     py::gil_scoped_release release;
     ev = programs::run_evaluation(r);
   }
-  return to_python(programs::evaluation_summary(r, ev));
+  py::dict d = to_python(programs::evaluation_summary(r, ev));
+  py::list outcomes, durations;
+  for (const auto& t : ev.trials) {
+    outcomes.append(hlmpc::to_string(t.outcome).data());
+    durations.append(t.duration);
+  }
+  d["trial_outcomes"] = outcomes;
+  d["trial_durations"] = durations;
+  return d;
 }
 
 // ---- LaneChangeEnv ---------------------------------------------------------------------------
@@ -314,6 +339,137 @@ class LaneChangeEnv {
   std::optional<std::uint64_t> seed_;
 };
 
+// ---- DecisionEnv -------------------------------------------------------------------------------
+
+/// One DecisionEnvironment of any of the module's scenario and solver types.
+class AnyDecisionEnvironment {
+ public:
+  virtual ~AnyDecisionEnvironment() = default;
+  virtual hlmpc::TimedObservation reset(std::uint64_t seed) = 0;
+  virtual hlmpc::DecisionStep step(const Eigen::VectorXd& z) = 0;
+  virtual int decisions() const = 0;
+};
+
+template <class Sc, class S>
+class DecisionEnvironmentOf final : public AnyDecisionEnvironment {
+ public:
+  DecisionEnvironmentOf(const typename Sc::Settings& settings, const S& solver,
+                        const hlmpc::DecisionEnvironmentOptions& options)
+      : env_(settings, solver, options) {}
+  hlmpc::TimedObservation reset(std::uint64_t seed) override { return env_.reset(seed); }
+  hlmpc::DecisionStep step(const Eigen::VectorXd& z) override { return env_.step(z); }
+  int decisions() const override { return env_.episode().decisions; }
+
+ private:
+  hlmpc::DecisionEnvironment<Sc, S> env_;
+};
+
+/// hlmpc::DecisionEnvironment for Python, in Gymnasium's conventions.
+class DecisionEnv {
+ public:
+  DecisionEnv(const std::string& scenario, int curriculum, const py::object& decision_period,
+              const std::optional<std::string>& solver, const std::string& layout)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt)) {
+    if (layout != "augmented" && layout != "se3") {
+      throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
+    }
+    hlmpc::DecisionEnvironmentOptions eo;
+    eo.layout = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
+    eo.decision_period = py::isinstance<py::str>(decision_period)
+                             ? programs::parse_decision_period(decision_period.cast<std::string>())
+                             : decision_period.cast<double>();
+    eo.collision_weight = curriculum == 3 ? 2.0 : 1.0;
+    options_env_ = eo;
+    auto make = [&](auto* tag, const auto& settings) {
+      using Sc = std::remove_pointer_t<decltype(tag)>;
+      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      programs::with_solver(options_, problem, [&](const auto& s) {
+        using S = std::decay_t<decltype(s)>;
+        env_ = std::make_unique<DecisionEnvironmentOf<Sc, S>>(settings, s, eo);
+        return 0;
+      });
+      return 0;
+    };
+    if (scenario == "reference") {
+      make(static_cast<hlmpc::ReferenceScenario*>(nullptr),
+           hlmpc::ReferenceScenarioSettings::curriculum(curriculum));
+    } else {
+      make(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
+           hlmpc::LaneChangeSettings::curriculum(curriculum));
+    }
+  }
+
+  py::tuple reset(std::uint64_t seed) {
+    const hlmpc::TimedObservation o = env_->reset(seed);
+    started_ = true;
+    py::dict info;
+    info["scenario_seed"] = seed;
+    info["time"] = o(10);
+    return py::make_tuple(array_of(o), info);
+  }
+
+  /// Steps without the GIL (for step_batch).
+  hlmpc::DecisionStep step_released(const Eigen::VectorXd& z) {
+    if (!started_) throw py::value_error("step before reset(seed): no episode yet");
+    return env_->step(z);
+  }
+
+  py::tuple step(const Eigen::VectorXd& z) {
+    if (!started_) throw py::value_error("step before reset(seed): no episode yet");
+    hlmpc::DecisionStep s;
+    {
+      py::gil_scoped_release release;
+      s = env_->step(z);
+    }
+    return to_tuple(s);
+  }
+
+  py::tuple to_tuple(const hlmpc::DecisionStep& s) const {
+    py::dict info;
+    info["time"] = s.observation(10);
+    info["decisions"] = env_->decisions();
+    if (s.terminated || s.truncated) info["outcome"] = outcome_name(s.outcome);
+    return py::make_tuple(array_of(s.observation), s.reward, s.terminated, s.truncated, info);
+  }
+
+  int decision_size() const { return hlmpc::decision_size(options_env_.layout); }
+  double decision_period() const { return options_env_.decision_period; }
+
+ private:
+  static py::array_t<double> array_of(const hlmpc::TimedObservation& o) {
+    return py::array_t<double>(o.size(), o.data());
+  }
+
+  programs::CommonOptions options_;
+  hlmpc::DecisionEnvironmentOptions options_env_;
+  std::unique_ptr<AnyDecisionEnvironment> env_;
+  bool started_ = false;
+};
+
+py::list step_batch(const std::vector<DecisionEnv*>& envs, const Eigen::MatrixXd& zs, int threads) {
+  if (static_cast<std::size_t>(zs.rows()) != envs.size()) {
+    throw py::value_error("step_batch: zs has " + std::to_string(zs.rows()) + " rows but envs " +
+                          std::to_string(envs.size()) + " entries");
+  }
+  if (threads < 0) throw py::value_error("threads = " + std::to_string(threads) + ": must be >= 0");
+  for (std::size_t i = 0; i < envs.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (envs[i] == envs[j]) throw py::value_error("step_batch: an environment appears twice");
+    }
+  }
+  std::vector<hlmpc::DecisionStep> steps(envs.size());
+  {
+    py::gil_scoped_release release;
+    hlmpc::parallel_for(
+        envs.size(), hlmpc::worker_count(threads, envs.size()), [&](int /*worker*/, std::size_t i) {
+          steps[i] = envs[i]->step_released(zs.row(static_cast<Eigen::Index>(i)).transpose());
+        });
+  }
+  py::list out;
+  for (std::size_t i = 0; i < envs.size(); ++i) out.append(envs[i]->to_tuple(steps[i]));
+  return out;
+}
+
 // ---- policies ------------------------------------------------------------------------------
 
 hlmpc::PolicyFile load_policy(const std::string& path) {
@@ -338,7 +494,7 @@ void save_policy(const std::string& path, const hlmpc::PolicyFile& f, bool with_
 
 hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
                              const std::vector<int>& hidden, const std::string& output_map,
-                             const std::string& scenario) {
+                             const std::string& scenario, const py::object& decision_period) {
   if (layout != "augmented" && layout != "se3") {
     throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
   }
@@ -346,18 +502,34 @@ hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
     throw py::value_error("output_map = \"" + output_map + "\": must be relative or paper");
   }
   const auto kind = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
+  double period = hlmpc::decide_once;
+  try {
+    period = programs::parse_decision_period(decision_period_text(decision_period));
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+  const auto schedule = std::isfinite(period) ? hlmpc::DecisionSchedule::every(period)
+                                              : hlmpc::DecisionSchedule::once();
+  double lane_y = 0;
   const auto norm = [&] {
     if (scenario == "reference") {
-      return hlmpc::normalisation_for(hlmpc::crl_curriculum<hlmpc::ReferenceScenario>());
+      const auto c = hlmpc::crl_curriculum<hlmpc::ReferenceScenario>();
+      lane_y = hlmpc::ReferenceScenario(c.stages.front().scenario, 0).ego_start().y;
+      return hlmpc::normalisation_for(c, 2000, schedule.frame);
     }
     if (scenario != "paper") {
       throw py::value_error("scenario = \"" + scenario + "\": must be paper or reference");
     }
-    return hlmpc::normalisation_for(hlmpc::crl_curriculum<hlmpc::LaneChangeScenario>());
+    const auto c = hlmpc::crl_curriculum<hlmpc::LaneChangeScenario>();
+    lane_y = hlmpc::LaneChangeScenario(c.stages.front().scenario, 0).ego_start().y;
+    return hlmpc::normalisation_for(c, 2000, schedule.frame);
   }();
-  auto map =
-      output_map == "relative" ? hlmpc::OutputMap::relative(kind) : hlmpc::OutputMap::paper(kind);
-  hlmpc::Policy policy = hlmpc::Policy::create(kind, norm, seed, map, hidden);
+  hlmpc::LearnerPreset preset = hlmpc::LearnerPreset::hlmpc_default();
+  preset.relative_output_map = output_map == "relative";
+  preset.schedule = schedule;
+  hlmpc::Policy policy =
+      hlmpc::Policy::create(kind, norm, seed, preset.output_map(kind, lane_y), hidden);
+  policy.set_schedule(schedule);
   const auto np = policy.network().parameters().size();
   return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json::object(), false};
 }
@@ -391,9 +563,12 @@ PYBIND11_MODULE(hlmpc, m) {
   m.def("evaluate", &evaluate, py::arg("method"), py::arg("trials"), py::arg("seed"),
         py::arg("policy") = py::none(), py::arg("curriculum") = 3, py::arg("scenario") = "paper",
         py::arg("solver") = py::none(), py::arg("threads") = 0,
+        py::arg("decision_period") = "policy",
         "Evaluates a method (mpc-he, mpc-crl, mpc-rl, mpc-se3-crl) over `trials` seeded "
         "closed-loop trials, as hlmpc-eval does: the same numbers and the keys of its --json "
-        "summary. A learned method without `policy` uses its shipped policy.");
+        "summary, plus trial_outcomes and trial_durations (per trial, in order). A learned "
+        "method without `policy` uses its shipped policy. decision_period: 'policy' (the "
+        "policy file's), 'once', or seconds.");
 
   py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
                             "The lane-change world for episodic RL: reset(seed) gives the "
@@ -421,15 +596,54 @@ PYBIND11_MODULE(hlmpc, m) {
       .def_property_readonly("decision_size", &LaneChangeEnv::decision_size, "|z|")
       .def_property_readonly("layout", &LaneChangeEnv::layout, "augmented or se3");
 
+  py::class_<DecisionEnv>(
+      m, "DecisionEnv",
+      "The lane change as a sequence of decisions, in Gymnasium's conventions (without needing "
+      "gymnasium): reset(seed) -> (obs, info), step(z) -> (obs, reward, terminated, truncated, "
+      "info), each step one decision period of the closed-loop MPC. obs: Eq. 8 of the current "
+      "scene (10) and the episode time; the rewards of an episode add up to R_LC; "
+      "info['outcome'] is success, collision or timeout when it ends. A policy's decide(obs[:10], "
+      "obs[10]) at every step gives the episode hlmpc-eval runs (docs/python.md).")
+      .def(py::init<const std::string&, int, const py::object&, const std::optional<std::string>&,
+                    const std::string&>(),
+           py::arg("scenario") = "paper", py::arg("curriculum") = 3,
+           py::arg("decision_period") = 0.5, py::arg("solver") = py::none(),
+           py::arg("layout") = "augmented",
+           "scenario: paper or reference; curriculum 1-3 (c_c of R_LC: 2 in 3, else 1); "
+           "decision_period: seconds or 'once'; solver: active-set (default) or structured; "
+           "layout: augmented (|z| = 13) or se3 (|z| = 4).")
+      .def("reset", &DecisionEnv::reset, py::kw_only(), py::arg("seed"),
+           "Starts the episode of scenario seed `seed` (hlmpc-eval's trial i plays "
+           "trial_seed(seed, i)); returns (obs, info).")
+      .def("step", &DecisionEnv::step, py::arg("z"),
+           "Takes decision z (its tracking time counts from now) and runs to the next decision "
+           "or the end; returns (obs, reward, terminated, truncated, info). GIL released.")
+      .def_property_readonly_static(
+          "observation_size", [](const py::object&) { return 11; },
+          "11: Eq. 8 and the episode time")
+      .def_property_readonly("decision_size", &DecisionEnv::decision_size, "|z|")
+      .def_property_readonly("decision_period", &DecisionEnv::decision_period,
+                             "seconds between decisions (inf: once)");
+  m.def("step_batch", &step_batch, py::arg("envs"), py::arg("zs"), py::arg("threads") = 0,
+        "Steps environments envs[k] with decisions zs[k] (K x |z|) in C++ threads (GIL "
+        "released, 0: one per hardware thread); returns the K step tuples in order.");
+  m.def("trial_seed", &hlmpc::trial_seed, py::arg("seed"), py::arg("trial"),
+        "The scenario seed of trial `trial` of an evaluation seeded with `seed`.");
+
   py::class_<hlmpc::PolicyFile>(m, "Policy",
                                 "A policy file's content: the network, its normalisation and "
                                 "output map, the training record.")
       .def(
           "decide",
-          [](const hlmpc::PolicyFile& f, const hlmpc::Observation& o) -> Eigen::VectorXd {
-            return f.policy.decide(o);
+          [](const hlmpc::PolicyFile& f, const hlmpc::Observation& o, double t) -> Eigen::VectorXd {
+            return f.policy.decide(o, t);
           },
-          py::arg("observation"), "The decision z for an observation (10,).")
+          py::arg("observation"), py::arg("t") = 0.0,
+          "The decision z for an observation (10,) taken at episode time t [s] (a re-deciding "
+          "policy's network sees the time).")
+      .def_property_readonly(
+          "decision_period", [](const hlmpc::PolicyFile& f) { return f.policy.schedule().period; },
+          "seconds between the policy's decisions (inf: once per episode)")
       .def_property_readonly(
           "layout",
           [](const hlmpc::PolicyFile& f) {
@@ -476,9 +690,12 @@ PYBIND11_MODULE(hlmpc, m) {
   m.def("new_policy", &new_policy, py::arg("layout") = "augmented", py::arg("seed") = 1,
         py::arg("hidden") = std::vector<int>{128, 128, 128, 128},
         py::arg("output_map") = "relative", py::arg("scenario") = "paper",
+        py::arg("decision_period") = "once",
         "A freshly initialised policy as hlmpc-train starts one: the observation normalisation "
         "of the three curricula, the output map (relative: hlmpc's; paper: the affine one), "
-        "PyTorch-style initialisation from `seed`.");
+        "PyTorch-style initialisation from `seed`; decision_period (seconds, or 'once') makes "
+        "a re-deciding policy (the ego observation frame and OutputMap::reactive, "
+        "docs/learning.md).");
   m.def("load_policy", &load_policy, py::arg("path"),
         "Reads and checks a policy file (hlmpc-train's format, docs/learning.md).");
   m.def("save_policy", &save_policy, py::arg("path"), py::arg("policy"),

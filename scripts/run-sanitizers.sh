@@ -8,7 +8,7 @@
 #              inside SUMO's own libraries suppressed: scripts/lsan-sumo.supp)
 #   ci         what CI runs within its time budget: asan without its six slowest cases (solver
 #              stress, SLSQP cold start, the decision search's end-to-end case, and the three
-#              threaded tests, which tsan covers), and tsan on the two determinism tests
+#              threaded tests, which tsan covers), and tsan on the three determinism tests
 # Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +16,7 @@ what=${1:-all}
 jobs=${HLMPC_JOBS:-$(nproc)}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
 export TSAN_OPTIONS=halt_on_error=1
-slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*'
+slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*,re-deciding training is deterministic*'
 if [[ $what == asan || $what == all || $what == ci ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs" --target hlmpc_tests
@@ -41,10 +41,10 @@ if [[ $what == tsan || $what == all || $what == ci ]]; then
   cmake --preset tsan > /dev/null
   cmake --build build-tsan -j "$jobs" --target hlmpc_parallel_tests
   if [[ $what == ci ]]; then
-    build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*'
+    build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*,re-deciding training*'
   else
     build-tsan/bin/hlmpc_parallel_tests \
-      -tc='evaluation: same seed*,training is deterministic*,curricula*'
+      -tc='evaluation: same seed*,training is deterministic*,re-deciding training*,curricula*'
   fi
 fi
 echo "sanitizers ($what): ok"

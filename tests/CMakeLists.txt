@@ -11,6 +11,7 @@ set(HLMPC_TEST_SOURCES
   closed_loop/closed_loop.test.cpp
   closed_loop/faults.test.cpp
   learning/learning.test.cpp
+  learning/redecision.test.cpp
 )
 
 # doctest's main(), compiled once for every test program.
@@ -217,7 +218,7 @@ endif()
 # The tests that run threads, as a small program of their own for ThreadSanitizer builds.
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
   add_executable(hlmpc_parallel_tests $<TARGET_OBJECTS:hlmpc_test_main> closed_loop/closed_loop.test.cpp
-                                      learning/learning.test.cpp)
+                                      learning/learning.test.cpp learning/redecision.test.cpp)
   target_link_libraries(hlmpc_parallel_tests PRIVATE hlmpc::hlmpc doctest::doctest
                                                      nlohmann_json::nlohmann_json hlmpc_warnings)
   target_include_directories(hlmpc_parallel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

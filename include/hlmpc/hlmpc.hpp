@@ -4,6 +4,7 @@
 
 #include "hlmpc/closed_loop/controller.hpp"
 #include "hlmpc/closed_loop/decision.hpp"
+#include "hlmpc/closed_loop/decision_environment.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/closed_loop/evaluation.hpp"
 #include "hlmpc/closed_loop/statistics.hpp"

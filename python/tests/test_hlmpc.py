@@ -68,6 +68,9 @@ def test_evaluate_agrees_with_hlmpc_eval(tmp_path, method):
     expected = json.loads(out.read_text())
     mine = hlmpc.evaluate(method, trials=12, seed=41, threads=2)
     timing = {"wall_time_s", "mpc_solve_ms"}
+    per_trial = {"trial_outcomes", "trial_durations"}  # the Python dict's own additions
+    assert len(mine["trial_outcomes"]) == len(mine["trial_durations"]) == 12
+    mine = {k: v for k, v in mine.items() if k not in per_trial}
     assert set(mine) == set(expected)
     assert {k: v for k, v in mine.items() if k not in timing} == \
         {k: v for k, v in expected.items() if k not in timing}
@@ -145,6 +148,70 @@ def test_env_bad_input():
         env.rollouts(np.zeros((2, 13)), [1, 2, 3])
     with pytest.raises(ValueError, match="scenario"):
         hlmpc.LaneChangeEnv(scenario="moon")
+
+
+def play(env, policy, seed):
+    """One episode of `env` driven by `policy`'s decisions; returns (outcome, time, reward sum)."""
+    obs, info = env.reset(seed=seed)
+    assert obs.shape == (env.observation_size,) and info["time"] == 0.0
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy.decide(obs[:10], obs[10]))
+        total += reward
+        done = terminated or truncated
+    assert terminated == (info["outcome"] == "success") or info["outcome"] == "collision"
+    return info["outcome"], obs[10], total
+
+
+def test_decision_env_episodes_are_the_evaluations(tmp_path):
+    path = str(tmp_path / "reactive.json")
+    hlmpc.save_policy(path, hlmpc.new_policy(seed=3, hidden=[32, 32], decision_period=0.5))
+    policy = hlmpc.load_policy(path)
+    assert policy.decision_period == 0.5
+    ev = hlmpc.evaluate("mpc-crl", trials=4, seed=17, policy=path, threads=2)
+    assert ev["decision_period"] == 0.5 and ev["decisions_per_episode"] > 1
+    env = hlmpc.DecisionEnv(decision_period=policy.decision_period)
+    assert (env.observation_size, env.decision_size, env.decision_period) == (11, 13, 0.5)
+    for i in range(4):
+        outcome, end, total = play(env, policy, hlmpc.trial_seed(17, i))
+        assert outcome == ev["trial_outcomes"][i]
+        assert end == pytest.approx(ev["trial_durations"][i], abs=1e-9)
+        if outcome == "success":
+            assert total == 100.0
+        elif outcome == "timeout":
+            assert total == 0.0
+    # Decided once, the rewards add up to the R_LC of the same episode run in one piece.
+    once = hlmpc.DecisionEnv(decision_period="once")
+    shipped = hlmpc.load_policy(SHIPPED)
+    rollout_env = hlmpc.LaneChangeEnv()
+    for seed in (123, 124, 125):
+        whole = rollout_env.rollout(shipped.decide(rollout_env.reset(seed)))
+        outcome, end, total = play(once, shipped, seed)
+        assert outcome == whole["outcome"] and end == pytest.approx(whole["duration"])
+        assert total == pytest.approx(whole["r_lc"], rel=1e-12, abs=1e-12)
+
+
+def test_decision_env_batches_in_threads_and_bad_input():
+    policy = hlmpc.load_policy(SHIPPED)
+    results = []
+    for threads in (1, 2):
+        envs = [hlmpc.DecisionEnv(decision_period=1.0) for _ in range(4)]
+        obs = [env.reset(seed=300 + k)[0] for k, env in enumerate(envs)]
+        zs = np.array([policy.decide(o[:10]) for o in obs])
+        results.append([(r[1], r[2], r[3], r[0][10]) for r in hlmpc.step_batch(envs, zs, threads)])
+    assert results[0] == results[1]
+    env = hlmpc.DecisionEnv()
+    with pytest.raises(ValueError, match="reset"):
+        env.step(np.zeros(13))
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match="13"):
+        env.step(np.zeros(4))
+    with pytest.raises(ValueError, match="decision_period"):
+        hlmpc.DecisionEnv(decision_period=0.0)
+    with pytest.raises(ValueError, match="decision-period"):
+        hlmpc.DecisionEnv(decision_period="sometimes")
+    with pytest.raises(ValueError, match="twice"):
+        hlmpc.step_batch([env, env], np.zeros((2, 13)))
 
 
 def test_policy_files_cross_between_python_and_cpp(tmp_path):

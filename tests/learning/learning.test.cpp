@@ -249,7 +249,7 @@ TEST_CASE("policy files: round trip, and corrupted files rejected with a clear e
       return j.dump();
     };
     nlohmann::json j = nlohmann::json::parse(text);
-    j["version"] = 3;
+    j["version"] = 4;
     rejects(rebuild(j), "version");
     j = nlohmann::json::parse(text);
     j["layout"] = "polar";

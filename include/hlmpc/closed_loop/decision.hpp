@@ -1,10 +1,13 @@
 /// @file
 /// Decision sources: what chooses the decision vector z of an episode from its observation
-/// (a fixed z, the human expert of MPC-HE, a trained policy).
+/// (a fixed z, the human expert of MPC-HE, a trained policy), and how a z taken at a decision
+/// time becomes the MPC's tracking term.
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <concepts>
+#include <limits>
 
 #include "hlmpc/models/dynamic_bicycle.hpp"
 #include "hlmpc/mpc/decision_layout.hpp"
@@ -12,13 +15,46 @@
 
 namespace hlmpc {
 
-/// Chooses z once per episode from the (unnormalised) observation of Eq. 8; `Layout` says how z
-/// becomes the MPC's tracking term (AugmentedLayout or Se3Layout).
+/// Chooses z from the (unnormalised) observation of Eq. 8, taken at the episode's start or, when
+/// the episode re-decides (EpisodeOptions::decision_period), at each decision from the current
+/// scene; `Layout` says how z becomes the MPC's tracking term (AugmentedLayout or Se3Layout). A
+/// source may also take the decision's episode time, `decide(o, t)` (a policy whose input
+/// holds the time since the start); the runner then calls that form.
 template <class D>
 concept DecisionSource = requires(const D& d, const Observation& o) {
   typename D::Layout;
   { d.decide(o) } -> std::convertible_to<Eigen::VectorXd>;
 };
+
+/// A source's z for observation `o` taken at episode time `t` [s].
+template <DecisionSource D>
+Eigen::VectorXd decide_at(const D& source, const Observation& o, double t) {
+  if constexpr (requires { source.decide(o, t); }) {
+    return source.decide(o, t);
+  } else {
+    return source.decide(o);
+  }
+}
+
+/// "Once per episode" as a decision period: the decision taken at t = 0 is held.
+inline constexpr double decide_once = std::numeric_limits<double>::infinity();
+
+/// Throws hlmpc::invalid_argument unless `period` is positive (infinite: once per episode).
+inline void validate_decision_period(double period) {
+  detail::require(!std::isnan(period) && period > 0, "decision_period", period,
+                  "must be positive (seconds between decisions; infinite: once per episode)");
+}
+
+/// The tracking term of a z decided at episode time `t_decision`: z's tracking time counts from
+/// the decision (time-to-go), `t_tra = t_decision + tau`, so that a re-decided z keeps meaning
+/// "this long from now"; at t = 0 it is Eq. 4 exactly.
+template <class Layout, VehicleModel M>
+TrackingTerm<M> decision_tracking(const Eigen::Ref<const Eigen::VectorXd>& z,
+                                  const MpcSettings<M>& settings, double t_decision) {
+  TrackingTerm<M> term = Layout::template tracking<M>(z, settings);
+  term.t_tra += t_decision;
+  return term;
+}
 
 /// The same z in every episode.
 template <class L = AugmentedLayout>

@@ -4,10 +4,13 @@
 #pragma once
 
 #include <cmath>
+#include <concepts>
+#include <limits>
 #include <string_view>
 #include <vector>
 
 #include "hlmpc/closed_loop/controller.hpp"
+#include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/mpc/tracking.hpp"
 #include "hlmpc/scenario/scenario_concept.hpp"
@@ -76,6 +79,11 @@ struct EpisodeOptions {
   double car_length = 4.0;  ///< ego body [m]
   double car_width = 2.0;   ///< [m]
   bool record = false;      ///< keep the per-step log (plans and traffic: memory and time)
+  /// Seconds between decisions of a re-deciding episode (run_episode with a decision function):
+  /// a decision at t = 0, then at the first step at or after each further period. Infinite
+  /// (the default): once per episode, the paper's protocol. A period below the MPC step
+  /// decides at every step.
+  double decision_period = std::numeric_limits<double>::infinity();
 };
 
 /// One step of a recorded episode: the state at `time`, what was applied from it, and the scene.
@@ -99,6 +107,7 @@ struct Episode {
   int steps = 0;            ///< control steps taken
   int fallback_steps = 0;   ///< steps whose input did not come from this solve
   int collision_steps = 0;  ///< steps at whose end the ego touched something
+  int decisions = 0;        ///< decisions taken (1 when the episode decides once)
   double collision_speed_sq = 0.0;        ///< sum of v_x^2 over those steps (for R_LC) [m^2/s^2]
   Contact first_contact = Contact::none;  ///< the first thing touched
   double first_contact_time = NAN;        ///< when [s]
@@ -108,97 +117,187 @@ struct Episode {
   std::vector<StepRecord<M>> log;         ///< per step, when EpisodeOptions::record
 };
 
-/// Runs one episode of `scenario` (from its current state, normally time 0) with a fixed
-/// tracking term: at every step the MPC is solved from the measured state with the goal from
-/// the scenario, the controller's input is applied to the plant (the problem's own model), the
-/// traffic advances, and the ego body is checked. The episode ends on `merged` or at the time
-/// limit; a contact does not end it but makes the outcome a collision. Throws
-/// hlmpc::invalid_argument when the MPC's road bounds are not the scenario's.
+/// A decision function of a re-deciding episode: called with the observation of Eq. 8 of the
+/// current scene (the ego's measured pose, the gap, the nearest front vehicle) and the episode
+/// time, it returns the tracking term to hold until the next decision.
+template <class F, class M>
+concept DecisionFunction = VehicleModel<M> && requires(F& f, const Observation& o, double t) {
+  { f(o, t) } -> std::convertible_to<TrackingTerm<M>>;
+};
+
+/// One closed-loop episode of `scenario` (from its current state, normally time 0), advanced a
+/// step at a time: what run_episode does, for callers that take the decisions themselves (a
+/// step-wise environment for RL). At every step the MPC is solved from the measured state with
+/// the goal from the scenario and the tracking term of the last decision, the controller's
+/// input is applied to the plant (the problem's own model), the traffic advances, and the ego
+/// body is checked. It ends on `merged` or at the time limit; a contact does not end it but
+/// makes the outcome a collision. The controller's warm start survives a decision.
+///
+///     EpisodeStepper run(scenario, controller, options);
+///     while (!run.done()) {
+///       if (run.decision_due()) run.decide(tracking_for(run.observation(), run.time()));
+///       run.step();
+///     }
+///     Episode<M> ep = run.take();
+template <Scenario Sc, Solver S>
+class EpisodeStepper {
+ public:
+  using Model = typename S::Model;  ///< the vehicle model
+
+  /// Starts the episode (resets the controller). Throws hlmpc::invalid_argument when the MPC's
+  /// road bounds are not the scenario's or the decision period is not positive.
+  EpisodeStepper(Sc& scenario, MpcController<S>& controller, const EpisodeOptions& options = {})
+      : scenario_(scenario), controller_(controller), options_(options) {
+    validate_decision_period(options.decision_period);
+    const MpcSettings<Model>& set = controller.problem().settings();
+    const Eigen::Vector2d bounds = scenario.lateral_bounds();
+    detail::require(set.lateral_min == bounds(0), "MpcSettings::lateral_min", set.lateral_min,
+                    "must equal the scenario's lateral bound");
+    detail::require(set.lateral_max == bounds(1), "MpcSettings::lateral_max", set.lateral_max,
+                    "must equal the scenario's lateral bound");
+    controller_.reset();
+    max_steps_ = static_cast<int>(std::ceil(scenario.time_limit() / set.dt - 1e-9));
+    ep_.solve_times.reserve(max_steps_);
+    ep_.statuses.reserve(max_steps_);
+    in_.x0 = state_at<Model>(scenario.ego_start());
+    contact_ = check(in_.x0, 0.0);
+    if (max_steps_ <= 0) finish();
+  }
+
+  /// Whether the episode has ended (merged, time limit, or a non-finite plant state).
+  bool done() const { return done_; }
+  /// The episode time [s].
+  double time() const { return scenario_.time(); }
+  /// The observation of Eq. 8 of the current scene.
+  Observation observation() const { return observe(scenario_, pose_of<Model>(in_.x0)); }
+  /// Whether a decision is due: at t = 0 and at the first step at or after each further
+  /// decision period (the tolerance keeps a period that is a multiple of dt from slipping a
+  /// step by rounding).
+  bool decision_due() const { return !done_ && scenario_.time() >= next_decision_ - 1e-9; }
+  /// Takes a decision now: `tracking` holds until the next one.
+  void decide(const TrackingTerm<Model>& tracking) {
+    in_.tracking = tracking;
+    next_decision_ = scenario_.time() + options_.decision_period;
+    ++ep_.decisions;
+  }
+
+  /// One control step. Throws hlmpc::invalid_argument before the first decision or after the end.
+  void step() {
+    detail::require(!done_, "step", ep_.steps, "the episode has ended");
+    detail::require(ep_.decisions > 0, "decisions", 0, "the first step needs a decision");
+    const MpcProblem<Model>& problem = controller_.problem();
+    const double dt = problem.settings().dt;
+    in_.t = scenario_.time();
+    in_.x_goal = state_at<Model>(scenario_.goal());
+    ControlStep<Model> step = controller_.control(in_);
+    ep_.solve_times.push_back(step.solve_time);
+    ep_.statuses.push_back(step.status);
+    ep_.fallback_steps += step.source != InputSource::mpc;
+    if (options_.record) {
+      StepRecord<Model> rec;
+      rec.time = in_.t;
+      rec.x = in_.x0;
+      rec.control = step;
+      if (step.source == InputSource::mpc) rec.plan = controller_.planned_states();
+      rec.chance = scenario_.chance();
+      rec.traffic.assign(scenario_.obstacles().begin(), scenario_.obstacles().end());
+      rec.contact = contact_;
+      ep_.log.push_back(std::move(rec));
+    }
+    State<Model> next;
+    if constexpr (StepsEgo<Sc, Model>) {
+      next = scenario_.step_ego(problem.model(), in_.x0, step.u, dt);
+    } else {
+      next = problem.model().step(in_.x0, step.u, dt);
+    }
+    ++ep_.steps;
+    if (!next.allFinite()) {
+      // The plant itself produced a non-finite state: stop here rather than pass NaN on.
+      finish();
+      return;
+    }
+    in_.u_prev = step.u;
+    in_.x0 = next;
+    scenario_.advance(dt);
+    contact_ = check(in_.x0, scenario_.time());
+    if (contact_ != Contact::none) {
+      ++ep_.collision_steps;
+      ep_.collision_speed_sq += in_.x0(3) * in_.x0(3);
+    }
+    merged_ = scenario_.merged(body(in_.x0));
+    if (merged_ || ep_.steps >= max_steps_) finish();
+  }
+
+  /// The episode so far (complete once done()).
+  const Episode<Model>& episode() const { return ep_; }
+  /// The episode, moved out (call once, when done()).
+  Episode<Model> take() { return std::move(ep_); }
+
+ private:
+  OrientedBox body(const State<Model>& x) const {
+    return {x(0), x(1), x(2), options_.car_length, options_.car_width};
+  }
+
+  Contact check(const State<Model>& x, double t) {
+    const Contact c = scenario_.contact(body(x));
+    if (c != Contact::none && !contact_seen_) {
+      contact_seen_ = true;
+      ep_.first_contact = c;
+      ep_.first_contact_time = t;
+    }
+    return c;
+  }
+
+  void finish() {
+    done_ = true;
+    ep_.duration = scenario_.time();
+    ep_.final_state = in_.x0;
+    ep_.merged = merged_;
+    ep_.outcome = contact_seen_ ? Outcome::collision
+                  : merged_     ? Outcome::success
+                                : Outcome::timeout;
+  }
+
+  Sc& scenario_;
+  MpcController<S>& controller_;
+  EpisodeOptions options_;
+  Episode<Model> ep_;
+  MpcInstance<Model> in_;
+  int max_steps_ = 0;
+  double next_decision_ = 0.0;
+  bool contact_seen_ = false;
+  bool merged_ = false;
+  bool done_ = false;
+  Contact contact_ = Contact::none;
+};
+
+/// Runs one episode of `scenario` (EpisodeStepper), taking a new tracking term from `decide`
+/// at t = 0 and then every `options.decision_period` seconds (EpisodeOptions). Throws
+/// hlmpc::invalid_argument when the MPC's road bounds are not the scenario's or the decision
+/// period is not positive.
+template <Scenario Sc, Solver S, DecisionFunction<typename S::Model> F>
+Episode<typename S::Model> run_episode(Sc& scenario, MpcController<S>& controller, F&& decide,
+                                       const EpisodeOptions& options = {}) {
+  EpisodeStepper<Sc, S> run(scenario, controller, options);
+  while (!run.done()) {
+    if (run.decision_due()) run.decide(decide(run.observation(), run.time()));
+    run.step();
+  }
+  return run.take();
+}
+
+/// Runs one episode with a fixed tracking term (decided once, before the episode).
 template <Scenario Sc, Solver S>
 Episode<typename S::Model> run_episode(Sc& scenario, MpcController<S>& controller,
                                        const TrackingTerm<typename S::Model>& tracking,
-                                       const EpisodeOptions& options = {}) {
-  using M = typename S::Model;
-  const MpcProblem<M>& problem = controller.problem();
-  const MpcSettings<M>& set = problem.settings();
-  const Eigen::Vector2d bounds = scenario.lateral_bounds();
-  detail::require(set.lateral_min == bounds(0), "MpcSettings::lateral_min", set.lateral_min,
-                  "must equal the scenario's lateral bound");
-  detail::require(set.lateral_max == bounds(1), "MpcSettings::lateral_max", set.lateral_max,
-                  "must equal the scenario's lateral bound");
-  auto body = [&](const State<M>& x) {
-    return OrientedBox{x(0), x(1), x(2), options.car_length, options.car_width};
-  };
-
-  controller.reset();
-  Episode<M> ep;
-  const int max_steps = static_cast<int>(std::ceil(scenario.time_limit() / set.dt - 1e-9));
-  ep.solve_times.reserve(max_steps);
-  ep.statuses.reserve(max_steps);
-  MpcInstance<M> in;
-  in.x0 = state_at<M>(scenario.ego_start());
-  in.tracking = tracking;
-  bool contact_seen = false;
-  auto check = [&](const State<M>& x, double t) {
-    const Contact c = scenario.contact(body(x));
-    if (c != Contact::none && !contact_seen) {
-      contact_seen = true;
-      ep.first_contact = c;
-      ep.first_contact_time = t;
-    }
-    return c;
-  };
-  Contact contact = check(in.x0, 0.0);
-  bool merged = false;
-  for (int k = 0; k < max_steps && !merged; ++k) {
-    in.t = scenario.time();
-    const Pose g = scenario.goal();
-    in.x_goal = state_at<M>(g);
-    ControlStep<M> step = controller.control(in);
-    ep.solve_times.push_back(step.solve_time);
-    ep.statuses.push_back(step.status);
-    ep.fallback_steps += step.source != InputSource::mpc;
-    if (options.record) {
-      StepRecord<M> rec;
-      rec.time = in.t;
-      rec.x = in.x0;
-      rec.control = step;
-      if (step.source == InputSource::mpc) rec.plan = controller.planned_states();
-      rec.chance = scenario.chance();
-      rec.traffic.assign(scenario.obstacles().begin(), scenario.obstacles().end());
-      rec.contact = contact;
-      ep.log.push_back(std::move(rec));
-    }
-    State<M> next;
-    if constexpr (StepsEgo<Sc, M>) {
-      next = scenario.step_ego(problem.model(), in.x0, step.u, set.dt);
-    } else {
-      next = problem.model().step(in.x0, step.u, set.dt);
-    }
-    if (!next.allFinite()) {
-      // The plant itself produced a non-finite state: stop here rather than pass NaN on.
-      ep.steps = k + 1;
-      ep.duration = scenario.time();
-      ep.final_state = in.x0;
-      ep.outcome = contact_seen ? Outcome::collision : Outcome::timeout;
-      return ep;
-    }
-    in.u_prev = step.u;
-    in.x0 = next;
-    scenario.advance(set.dt);
-    contact = check(in.x0, scenario.time());
-    if (contact != Contact::none) {
-      ++ep.collision_steps;
-      ep.collision_speed_sq += in.x0(3) * in.x0(3);
-    }
-    merged = scenario.merged(body(in.x0));
-    ep.steps = k + 1;
-  }
-  ep.duration = scenario.time();
-  ep.final_state = in.x0;
-  ep.merged = merged;
-  ep.outcome = contact_seen ? Outcome::collision : merged ? Outcome::success : Outcome::timeout;
-  return ep;
+                                       EpisodeOptions options = {}) {
+  options.decision_period = decide_once;
+  return run_episode(
+      scenario, controller,
+      [&tracking](const Observation&, double) -> const TrackingTerm<typename S::Model>& {
+        return tracking;
+      },
+      options);
 }
 
 }  // namespace hlmpc

@@ -27,7 +27,7 @@ struct EvaluationOptions {
   /// Index of the first trial: the evaluation runs trials first_trial .. first_trial + trials - 1
   /// (a share of a larger evaluation, as hlmpc/distributed/ hands each process).
   int first_trial = 0;
-  EpisodeOptions episode;  ///< per-episode options
+  EpisodeOptions episode;  ///< per-episode options (decision_period: how often z is re-decided)
   /// Called after each finished trial with (finished, total), from a worker thread, serialised.
   std::function<void(int, int)> progress;
 };
@@ -50,14 +50,16 @@ struct TrialRecord {
   Contact first_contact = Contact::none;  ///< what was touched first
   double first_contact_time = NAN;        ///< [s]
   int converged_steps = 0;                ///< solves that converged
-  Eigen::VectorXd z;                      ///< the decision vector used
+  int decisions = 0;                      ///< decisions taken
+  Eigen::VectorXd z;                      ///< the decision vector taken at t = 0
   std::vector<double> solve_times;        ///< per step [s]
 };
 
 /// Aggregate of an evaluation. Everything but the timings is independent of the thread count.
 struct Evaluation {
-  std::vector<TrialRecord> trials;  ///< in trial order
-  double wall_time = 0.0;           ///< [s]
+  std::vector<TrialRecord> trials;       ///< in trial order
+  double wall_time = 0.0;                ///< [s]
+  double decision_period = decide_once;  ///< the episodes' decision period [s]
 
   /// Number of trials with outcome o.
   int count(Outcome o) const {
@@ -109,6 +111,7 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
   detail::require(options.first_trial >= 0, "first_trial", options.first_trial,
                   "must be non-negative");
   scenario.validate();
+  validate_decision_period(options.episode.decision_period);
   const auto t0 = std::chrono::steady_clock::now();
   Evaluation ev;
   ev.trials.resize(options.trials);
@@ -128,11 +131,15 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
     rec.trial = options.first_trial + static_cast<int>(i);
     rec.seed = trial_seed(options.seed, rec.trial);
     Sc sc(scenario, rec.seed);
-    rec.z = decisions.decide(observe(sc, sc.ego_start()));
-    const auto tracking =
-        D::Layout::template tracking<M>(rec.z, worker.solver.problem().settings());
-    Episode<M> ep = run_episode(sc, worker.controller, tracking, options.episode);
+    const MpcSettings<M>& settings = worker.solver.problem().settings();
+    auto decide = [&](const Observation& o, double t) {
+      const Eigen::VectorXd z = decide_at(decisions, o, t);
+      if (t == 0.0) rec.z = z;
+      return decision_tracking<typename D::Layout, M>(z, settings, t);
+    };
+    Episode<M> ep = run_episode(sc, worker.controller, decide, options.episode);
     rec.outcome = ep.outcome;
+    rec.decisions = ep.decisions;
     rec.duration = ep.duration;
     rec.steps = ep.steps;
     rec.fallback_steps = ep.fallback_steps;
@@ -147,6 +154,7 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
       options.progress(++finished, options.trials);
     }
   });
+  ev.decision_period = options.episode.decision_period;
   ev.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return ev;
 }

@@ -24,6 +24,7 @@ inline void put_trial(ByteWriter& w, const TrialRecord& t) {
   w.put(t.first_contact);
   w.put(t.first_contact_time);
   w.put(t.converged_steps);
+  w.put(t.decisions);
   w.put(t.z);
   w.put(t.solve_times);
 }
@@ -40,6 +41,7 @@ inline TrialRecord get_trial(ByteReader& r) {
   t.first_contact = r.get<Contact>();
   t.first_contact_time = r.get<double>();
   t.converged_steps = r.get<int>();
+  t.decisions = r.get<int>();
   t.z = r.vector();
   t.solve_times = r.doubles();
   return t;
@@ -63,6 +65,7 @@ Evaluation evaluate(const MpiContext& mpi, const typename Sc::Settings& scenario
   const std::vector<char> all = mpi.gather_to_root(w.bytes());
   if (!mpi.root()) return mine;
   Evaluation ev;
+  ev.decision_period = options.episode.decision_period;
   ByteReader r(all.data(), all.size());
   for (int rank = 0; rank < mpi.size(); ++rank) {
     const auto n = r.get<std::uint64_t>();

@@ -23,9 +23,10 @@ namespace hlmpc {
 
 /// Everything a policy file holds.
 struct PolicyFile {
-  static constexpr int format_version = 2;  ///< the version this code writes (it reads 1 too)
-  Policy policy;                            ///< the policy
-  Adam optimiser;                           ///< its optimiser state
+  /// The version this code writes (it reads 1 and 2 too, as policies that decide once).
+  static constexpr int format_version = 3;
+  Policy policy;                                       ///< the policy
+  Adam optimiser;                                      ///< its optimiser state
   nlohmann::json training = nlohmann::json::object();  ///< training progress (free-form object)
   /// Whether the file holds the optimiser state. Without it (a file to evaluate or ship, a third
   /// of the size), `optimiser` is a fresh Adam with default settings.
@@ -105,10 +106,17 @@ inline std::string policy_to_text(const PolicyFile& f) {
   j["normalisation"] = {{"mean", detail::to_array(p.normalisation().mean)},
                         {"scale", detail::to_array(p.normalisation().scale)}};
   const OutputMap& map = p.output_map();
-  j["output_map"] = {{"offset", detail::to_array(map.offset)},
-                     {"scale", detail::to_array(map.scale)},
-                     {"anchor", map.anchor},
-                     {"exponential", map.exponential}};
+  j["output_map"] = {
+      {"offset", detail::to_array(map.offset)},
+      {"scale", detail::to_array(map.scale)},
+      {"anchor", map.anchor},
+      {"exponential", map.exponential},
+      {"countdown",
+       map.countdown.empty() ? std::vector<bool>(map.offset.size(), false) : map.countdown}};
+  const DecisionSchedule& schedule = p.schedule();
+  j["decision"] = {
+      {"period", schedule.redecides() ? nlohmann::json(schedule.period) : nlohmann::json("once")},
+      {"observation_frame", std::string(to_string(schedule.frame))}};
   j["parameters"] = detail::to_array(net.parameters());
   if (f.has_optimiser) {
     const AdamSettings& a = f.optimiser.settings;
@@ -144,8 +152,8 @@ inline PolicyFile parse_policy(std::string_view text, const std::string& source 
   const auto& format = r.member(j, "format", "");
   if (format != "hlmpc-policy") r.fail("format", "must be \"hlmpc-policy\"");
   const long version = r.integer(r.member(j, "version", ""), "version");
-  if (version != 1 && version != PolicyFile::format_version) {
-    r.fail("version", std::to_string(version) + " is not supported (this build reads 1 and " +
+  if (version < 1 || version > PolicyFile::format_version) {
+    r.fail("version", std::to_string(version) + " is not supported (this build reads 1 to " +
                           std::to_string(PolicyFile::format_version) + ")");
   }
   const auto& checksum = r.member(j, "checksum", "");
@@ -219,9 +227,38 @@ inline PolicyFile parse_policy(std::string_view text, const std::string& source 
         m.exponential[i] = exponential[i].get<bool>();
       }
     }
+    if (version >= 3) {  // earlier maps subtract no time
+      const auto& countdown = r.member(map, "countdown", "output_map.");
+      if (!countdown.is_array() || static_cast<int>(countdown.size()) != nz) {
+        r.fail("output_map.countdown", "must be an array of " + std::to_string(nz) + " booleans");
+      }
+      m.countdown.assign(nz, false);
+      for (int i = 0; i < nz; ++i) {
+        if (!countdown[i].is_boolean()) {
+          r.fail("output_map.countdown[" + std::to_string(i) + "]", "must be a boolean");
+        }
+        m.countdown[i] = countdown[i].get<bool>();
+      }
+    }
     net.set_parameters(
         r.vector(r.member(j, "parameters", ""), "parameters", net.parameters().size()));
     Policy policy(layout, std::move(net), n, m);
+    if (version >= 3) {  // versions 1 and 2 decide once, in the absolute frame
+      const auto& decision = r.member(j, "decision", "");
+      const auto& period = r.member(decision, "period", "decision.");
+      const auto& frame = r.member(decision, "observation_frame", "decision.");
+      DecisionSchedule schedule;
+      if (period != "once") {
+        schedule.period = r.number(period, "decision.period");
+        if (schedule.period <= 0) r.fail("decision.period", "must be positive or \"once\"");
+      }
+      if (frame == "ego") {
+        schedule.frame = ObservationFrame::ego;
+      } else if (frame != "absolute") {
+        r.fail("decision.observation_frame", "must be \"absolute\" or \"ego\", is " + frame.dump());
+      }
+      policy.set_schedule(schedule);
+    }
     const Eigen::Index np = policy.network().parameters().size();
     Adam adam(np, AdamSettings{});
     const bool has_optimiser = j.contains("optimiser");

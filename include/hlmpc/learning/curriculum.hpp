@@ -77,12 +77,13 @@ Curriculum<Sc> rl_curriculum(int updates = 300) {
 /// The observation statistics of everything a policy trained over `c` will see: the mixture of
 /// all stages' scenarios (`samples` initial observations each), as hlmpc-train normalises.
 template <Scenario Sc>
-Normalisation normalisation_for(const Curriculum<Sc>& c, int samples = 2000) {
+Normalisation normalisation_for(const Curriculum<Sc>& c, int samples = 2000,
+                                ObservationFrame frame = ObservationFrame::absolute) {
   Normalisation total;
   total.mean.setZero();
   Observation second = Observation::Zero();
   for (const auto& stage : c.stages) {
-    const auto n = Normalisation::of<Sc>(stage.scenario, samples);
+    const auto n = Normalisation::of<Sc>(stage.scenario, samples, frame);
     total.mean += n.mean / static_cast<double>(c.stages.size());
     second += (n.scale.cwiseAbs2() + n.mean.cwiseAbs2()) / static_cast<double>(c.stages.size());
   }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/learning/mlp.hpp"
 #include "hlmpc/mpc/decision_layout.hpp"
@@ -18,21 +19,48 @@
 
 namespace hlmpc {
 
-/// Which decision vector a policy outputs.
-enum class LayoutKind {
-  augmented,  ///< the 13-entry z of Eq. 7 (AugmentedLayout)
-  se3         ///< the 4-entry (p_x, p_y, phi, t_tra) of the SE(3) baseline (Se3Layout)
+/// What a policy's network sees of the observation of Eq. 8.
+enum class ObservationFrame {
+  absolute,  ///< Eq. 8 as it is: world-frame positions (the paper; a decision at t = 0)
+  /// For decisions during the episode: the gap's and the front vehicle's p_x relative to the
+  /// ego's, and, in place of the ego's own p_x, the episode time of the decision [s] (how much
+  /// of the time limit is left). Positions stay within the ranges seen at t = 0 as the scene
+  /// moves on.
+  ego
 };
 
-/// Name of a layout kind ("augmented", "se3").
-constexpr std::string_view to_string(LayoutKind k) {
-  return k == LayoutKind::augmented ? "augmented" : "se3";
+/// Name of a frame ("absolute", "ego").
+constexpr std::string_view to_string(ObservationFrame f) {
+  return f == ObservationFrame::absolute ? "absolute" : "ego";
 }
 
-/// Size of z for a layout kind (13 or 4).
-constexpr int decision_size(LayoutKind k) {
-  return k == LayoutKind::augmented ? 13 : 4;
+/// The network's input features before normalisation: observation `o` taken at episode time `t`
+/// [s], in frame `f`.
+inline Observation features(const Observation& o, double t, ObservationFrame f) {
+  if (f == ObservationFrame::absolute) return o;
+  Observation x = o;
+  x(0) = t;
+  x(4) = o(4) - o(0);
+  x(7) = o(7) - o(0);
+  return x;
 }
+
+/// When a policy decides and what its network sees: its decision period (infinite: once per
+/// episode) and its observation frame.
+struct DecisionSchedule {
+  double period = decide_once;                          ///< seconds between decisions
+  ObservationFrame frame = ObservationFrame::absolute;  ///< the network's input frame
+
+  /// The paper's: once per episode, Eq. 8 as it is.
+  static DecisionSchedule once() { return {}; }
+  /// Re-deciding every `period` seconds in the ego frame.
+  static DecisionSchedule every(double period) { return {period, ObservationFrame::ego}; }
+  /// Whether the policy decides more than once per episode.
+  bool redecides() const { return std::isfinite(period); }
+  /// Throws hlmpc::invalid_argument on a period that is not positive.
+  void validate() const { validate_decision_period(period); }
+  bool operator==(const DecisionSchedule&) const = default;
+};
 
 /// Per-feature z-score normalisation `(o - mean) / scale` of the observation. Features that do
 /// not vary in the scenario distribution (scale 0) keep scale 1.
@@ -44,15 +72,20 @@ struct Normalisation {
   Observation apply(const Observation& o) const { return (o - mean).cwiseQuotient(scale); }
 
   /// Statistics of the initial observation over `samples` scenarios of type Sc sampled from
-  /// `settings` (seeds 0..samples-1 of a dedicated stream).
+  /// `settings` (seeds 0..samples-1 of a dedicated stream), as features of `frame`. In the ego
+  /// frame the time feature, constant at t = 0, gets the statistics of a time uniform over the
+  /// episode, `[0, time_limit]`.
   template <Scenario Sc>
-  static Normalisation of(const typename Sc::Settings& settings, int samples = 2000) {
+  static Normalisation of(const typename Sc::Settings& settings, int samples = 2000,
+                          ObservationFrame frame = ObservationFrame::absolute) {
     detail::require(samples >= 2, "samples", samples, "must be at least 2");
     Normalisation n;
     Observation sum = Observation::Zero(), sq = Observation::Zero();
+    double time_limit = 0;
     for (int i = 0; i < samples; ++i) {
       Sc sc(settings, derive_seed(0x6e6f726dull, static_cast<std::uint64_t>(i)));
-      const Observation o = observe(sc, sc.ego_start());
+      const Observation o = features(observe(sc, sc.ego_start()), 0.0, frame);
+      time_limit = sc.time_limit();
       sum += o;
       sq += o.cwiseAbs2();
     }
@@ -60,6 +93,10 @@ struct Normalisation {
     const Observation var = ((sq - samples * n.mean.cwiseAbs2()) / (samples - 1)).cwiseMax(0.0);
     for (int i = 0; i < var.size(); ++i) {
       n.scale(i) = var(i) > 1e-12 ? std::sqrt(var(i)) : 1.0;
+    }
+    if (frame == ObservationFrame::ego) {
+      n.mean(0) = time_limit / 2;
+      n.scale(0) = time_limit / std::sqrt(12.0);
     }
     return n;
   }
@@ -88,6 +125,10 @@ struct OutputMap {
   Eigen::VectorXd scale;          ///< dz/dy (exp entries: dlog z/dy), non-zero
   std::vector<int> anchor;        ///< per entry: observation feature added to z, or -1
   std::vector<bool> exponential;  ///< per entry: whether z = exp(offset + scale y)
+  /// Per entry (empty: none): whether the decision's episode time is subtracted, so that the
+  /// network gives an episode time and z holds the time-to-go from the decision (the tracking
+  /// time of a re-deciding policy, OutputMap::reactive).
+  std::vector<bool> countdown;
 
   /// The paper's affine map for a layout: a fresh network (y near 0) proposes a moderate
   /// decision, track `p_x = 50 m`, `p_y = 0`, `phi = 0`, `v_x = 5 m/s`, `v_y = omega = 0` with
@@ -137,18 +178,35 @@ struct OutputMap {
     return m;
   }
 
+  /// The map of a re-deciding policy: `relative`, but `p_y,tra = lane_y + y` in the road's
+  /// frame (lane_y: the ego lane's centre), not from the ego's current p_y, so that a decision
+  /// taken halfway across means the same place as one taken in the lane.
+  /// Its tracking time is time-to-go, `tau = t_tra - t_decision` with `t_tra = 2.5 + 1.5 y`
+  /// the episode time the network names: a fresh network then leaves the lane at about 2.5 s
+  /// whenever it is asked, as a once-per-episode one does (a time-to-go read directly from y
+  /// would hold the window ahead of the car, and the lane, at every decision: docs/learning.md).
+  static OutputMap reactive(LayoutKind k, double lane_y) {
+    OutputMap m = relative(k);
+    m.anchor[1] = -1;
+    m.offset(1) = lane_y;
+    m.countdown.assign(m.offset.size(), false);
+    m.countdown.back() = true;
+    return m;
+  }
+
   /// Whether the map is the paper's kind: affine, no anchor, no exponential entry.
   bool affine() const {
     return std::all_of(anchor.begin(), anchor.end(), [](int a) { return a < 0; }) &&
            std::none_of(exponential.begin(), exponential.end(), [](bool e) { return e; });
   }
 
-  /// z for network output y and observation o.
-  Eigen::VectorXd apply(const Eigen::VectorXd& y, const Observation& o) const {
+  /// z for network output y and observation o taken at episode time t [s].
+  Eigen::VectorXd apply(const Eigen::VectorXd& y, const Observation& o, double t = 0.0) const {
     Eigen::VectorXd z = offset + scale.cwiseProduct(y);
     for (Eigen::Index i = 0; i < z.size(); ++i) {
       if (exponential[i]) z(i) = std::exp(std::clamp(z(i), -max_exponent, max_exponent));
       if (anchor[i] >= 0) z(i) += o(anchor[i]);
+      if (!countdown.empty() && countdown[i]) z(i) -= t;
     }
     return z;
   }
@@ -175,6 +233,9 @@ struct OutputMap {
                     anchor.size(), ("must be " + std::to_string(size)).c_str());
     detail::require(static_cast<int>(exponential.size()) == size, "output_map.exponential size",
                     exponential.size(), ("must be " + std::to_string(size)).c_str());
+    detail::require(countdown.empty() || static_cast<int>(countdown.size()) == size,
+                    "output_map.countdown size", countdown.size(),
+                    ("must be 0 or " + std::to_string(size)).c_str());
     detail::require_finite_entries(offset, "output_map.offset");
     detail::require_finite_entries(scale, "output_map.scale");
     for (int i = 0; i < size; ++i) {
@@ -190,7 +251,9 @@ struct OutputMap {
   }
 };
 
-/// The policy of spec §5: `z = map(MLP(normalise(o)))`, queried once per episode.
+/// The policy of spec §5: `z = map(MLP(normalise(features(o, t))), o)`, queried once per episode
+/// (the paper) or every `schedule().period` seconds (a re-deciding policy, whose tracking time
+/// counts from the decision: decision_tracking).
 class Policy {
  public:
   /// A policy with the spec's architecture (10 -> 128 x 4 -> |z|, LeakyReLU 0.01), parameters
@@ -232,13 +295,25 @@ class Policy {
   /// The output map.
   const OutputMap& output_map() const { return map_; }
 
-  /// The decision vector for an (unnormalised) observation.
-  Eigen::VectorXd decide(const Observation& o) const {
-    return map_.apply(net_.forward(norm_.apply(o)), o);
+  /// When it decides and what its network sees.
+  const DecisionSchedule& schedule() const { return schedule_; }
+  /// Sets the schedule; throws hlmpc::invalid_argument on a bad period.
+  void set_schedule(const DecisionSchedule& s) {
+    s.validate();
+    schedule_ = s;
+  }
+
+  /// The decision vector for an (unnormalised) observation taken at episode time `t` [s].
+  Eigen::VectorXd decide(const Observation& o, double t = 0.0) const {
+    return map_.apply(net_.forward(norm_.apply(features(o, t, schedule_.frame))), o, t);
   }
   /// The decision vector, keeping the network's tape for `gradient`.
   Eigen::VectorXd decide(const Observation& o, Mlp::Tape& tape) const {
-    return map_.apply(net_.forward(norm_.apply(o), tape), o);
+    return decide(o, 0.0, tape);
+  }
+  /// The same at episode time `t` [s].
+  Eigen::VectorXd decide(const Observation& o, double t, Mlp::Tape& tape) const {
+    return map_.apply(net_.forward(norm_.apply(features(o, t, schedule_.frame)), tape), o, t);
   }
   /// The network's output at the point of `tape` (y, before the output map).
   static const Eigen::VectorXd& output(const Mlp::Tape& tape) { return tape.pre.back(); }
@@ -257,6 +332,7 @@ class Policy {
   Mlp net_;
   Normalisation norm_;
   OutputMap map_;
+  DecisionSchedule schedule_;
 };
 
 /// A trained policy as a DecisionSource for the runner and the evaluation (Layout L must match
@@ -265,8 +341,10 @@ template <class L>
 struct PolicyDecision {
   using Layout = L;      ///< how z is read
   const Policy* policy;  ///< the policy (not owned)
-  /// The policy's z for an observation.
+  /// The policy's z for an observation at t = 0.
   Eigen::VectorXd decide(const Observation& o) const { return policy->decide(o); }
+  /// The policy's z for an observation taken at episode time `t` [s].
+  Eigen::VectorXd decide(const Observation& o, double t) const { return policy->decide(o, t); }
 };
 
 }  // namespace hlmpc

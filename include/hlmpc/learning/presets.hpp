@@ -21,17 +21,22 @@ struct LearnerPreset {
   bool relative_output_map = false;  ///< OutputMap::relative instead of OutputMap::paper
   std::vector<int> crl_updates;      ///< C1, C2, C3 updates of the curriculum methods
   int rl_updates = 0;                ///< C3 updates of MPC-RL
+  /// How often the policy decides (DecisionSchedule::once: the paper's once per episode).
+  DecisionSchedule schedule = DecisionSchedule::once();
 
-  /// The output map of a layout under this preset.
-  OutputMap output_map(LayoutKind k) const {
-    return relative_output_map ? OutputMap::relative(k) : OutputMap::paper(k);
+  /// The output map of a layout under this preset; `lane_y` is the ego lane's centre, the
+  /// origin of a re-deciding relative map's p_y (OutputMap::reactive).
+  OutputMap output_map(LayoutKind k, double lane_y = 0.0) const {
+    if (!relative_output_map) return OutputMap::paper(k);
+    return schedule.redecides() ? OutputMap::reactive(k, lane_y) : OutputMap::relative(k);
   }
 
   /// Spec §5 exactly: one scenario and 13 one-sided perturbations eps_j ~ N(0, 1) of z per
   /// update, 100 / 100 / 100 updates (300 for MPC-RL), Adam 3e-4 x 0.96 every 32 updates, the
   /// affine output map.
   static LearnerPreset paper() {
-    return {"paper", TrainerOptions::paper(), AdamSettings{}, false, {100, 100, 100}, 300};
+    return {"paper", TrainerOptions::paper(), AdamSettings{}, false, {100, 100, 100},
+            300,     DecisionSchedule::once()};
   }
 
   /// hlmpc's default (docs/learning.md): TrainerOptions::hlmpc_default(), Adam 1e-3 x 0.96
@@ -40,7 +45,8 @@ struct LearnerPreset {
     AdamSettings adam;
     adam.learning_rate = 1e-3;
     adam.decay_every = 10;
-    return {"hlmpc", TrainerOptions::hlmpc_default(), adam, true, {20, 60, 120}, 200};
+    return {"hlmpc", TrainerOptions::hlmpc_default(), adam, true, {20, 60, 120},
+            200,     DecisionSchedule::once()};
   }
 
   /// The preset called `name` ("paper" or "hlmpc"); throws hlmpc::invalid_argument otherwise.

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "hlmpc/closed_loop/episode.hpp"
@@ -31,6 +32,20 @@ enum class PerturbationSpace {
   output     ///< to the network's output y, i.e. in each entry's natural scale (the output map's)
 };
 
+/// How the trainer estimates the gradient when the policy re-decides during the episode
+/// (DecisionSchedule::redecides) and the reward needs the episode. Both run antithetic pairs of
+/// rollouts per scenario, `directions` pairs, and difference their (rank-shaped) rewards.
+enum class RedecisionEstimator {
+  /// Gaussian noise on the network's output at every decision, a fresh direction per decision
+  /// and the sign shared by the pair; the gradient is the likelihood-ratio form through each
+  /// decision's own tape, `sum_i J_i' d_i / sigma` per rollout (with one decision it is the
+  /// once-per-episode output-space estimate).
+  output,
+  /// One perturbation of the network's parameters per rollout, held over the episode (ES/ARS
+  /// style): `theta +- parameter_std eps`.
+  parameter
+};
+
 /// Options of the trainer. The defaults are the paper's update (`paper()`); `hlmpc_default()` is
 /// the stronger learner that hlmpc-train uses by default (docs/learning.md, docs/results.md).
 struct TrainerOptions {
@@ -48,7 +63,11 @@ struct TrainerOptions {
   /// When the reward needs no episode (R_DV), still run the nominal rollout, for the log's
   /// outcome (the perturbed ones are skipped: they cannot change the reward).
   bool nominal_rollout_always = true;
-  EpisodeOptions episode;  ///< per-rollout options
+  /// Re-deciding policies: the estimator of stages whose reward needs the episode.
+  RedecisionEstimator redecision_estimator = RedecisionEstimator::output;
+  double parameter_std = 0.02;  ///< RedecisionEstimator::parameter: the noise on theta
+  /// Per-rollout options; the decision period comes from the policy's schedule.
+  EpisodeOptions episode;
   /// Spreads an update's rollouts over processes (hlmpc/distributed/): called with the number
   /// of rollouts, a function that runs rollouts [begin, end) into `summaries` (in this
   /// process's threads), and `summaries` itself, which it must leave complete on return. Empty:
@@ -82,6 +101,8 @@ struct TrainerOptions {
     detail::require(directions >= 1, "directions", directions, "must be at least 1");
     detail::require(std::isfinite(perturbation_std) && perturbation_std > 0, "perturbation_std",
                     perturbation_std, "must be positive");
+    detail::require(std::isfinite(parameter_std) && parameter_std > 0, "parameter_std",
+                    parameter_std, "must be positive");
     detail::require(!(central_differences && estimator == GradientEstimator::antithetic),
                     "central_differences", 1, "applies to the coordinate estimator only");
   }
@@ -121,6 +142,11 @@ class Trainer {
   /// result depends only on the seed, u, the stage and the policy, not on the thread count.
   UpdateRecord update(Policy& policy, Adam& optimiser, const TrainingStage<Sc>& stage, long u,
                       int stage_index = 0) {
+    // A reward that needs no episode (R_DV) sees only the decision at t = 0: the
+    // once-per-episode update is then exact for a re-deciding policy too.
+    if (policy.schedule().redecides() && stage.reward.needs_episode) {
+      return redecision_update(policy, optimiser, stage, u, stage_index);
+    }
     UpdateRecord rec;
     rec.update = u;
     rec.stage = stage_index;
@@ -219,12 +245,117 @@ class Trainer {
     return rec;
   }
 
+  /// One update of a policy that re-decides during the episode (RedecisionEstimator): per
+  /// scenario the nominal rollout (for the log and the ranks) and `directions` antithetic pairs.
+  UpdateRecord redecision_update(Policy& policy, Adam& optimiser, const TrainingStage<Sc>& stage,
+                                 long u, int stage_index = 0) {
+    detail::require(!options_.exchange, "exchange", 1,
+                    "re-deciding training runs in one process (its rollouts' scores do not "
+                    "travel between ranks yet)");
+    UpdateRecord rec;
+    rec.update = u;
+    rec.stage = stage_index;
+    const int k_count = options_.scenarios_per_update;
+    const int pairs = options_.directions;
+    const int per_sample = 1 + 2 * pairs;  // nominal, then + and - of each pair
+    const std::uint64_t update_seed = derive_seed(options_.seed, static_cast<std::uint64_t>(u));
+    std::vector<RedecisionRollout> results(static_cast<std::size_t>(k_count) * per_sample);
+    run_parallel(results.size(), [&](Worker& w, std::size_t i) {
+      const int k = static_cast<int>(i) / per_sample, p = static_cast<int>(i) % per_sample;
+      const int pair = p == 0 ? 0 : (p - 1) % pairs;
+      const double sign = p == 0 ? 0.0 : p <= pairs ? 1.0 : -1.0;
+      const std::uint64_t noise = derive_seed(derive_seed(update_seed, 2 * k + 1), pair);
+      results[i] = redecision_rollout(w, stage, scenario_seed(u, k), policy, noise, sign);
+    });
+    rec.rollouts = static_cast<int>(results.size());
+
+    std::vector<std::vector<double>> rewards(k_count);
+    double reward_sum = 0;
+    const Eigen::Vector2d bounds = lateral_bounds(stage);
+    for (int k = 0; k < k_count; ++k) {
+      for (int p = 0; p < per_sample; ++p) {
+        const RedecisionRollout& r = results[static_cast<std::size_t>(k) * per_sample + p];
+        const RewardContext ctx{r.first_z, policy.layout(), r.observation, bounds, &r.summary};
+        rewards[k].push_back(stage.reward.evaluate(ctx));
+      }
+      reward_sum += rewards[k][0];
+    }
+    rec.outcome = results[0].summary.outcome;
+    if (options_.rank_shaping) rewards = shaped(rewards);
+    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(policy.network().parameters().size());
+    for (int k = 0; k < k_count; ++k) {
+      for (int p = 1; p < per_sample; ++p) {
+        const double sign = p <= pairs ? 1.0 : -1.0;
+        gradient +=
+            (sign * rewards[k][p]) * results[static_cast<std::size_t>(k) * per_sample + p].score;
+      }
+    }
+    gradient /= 2.0 * pairs * k_count;
+    rec.reward = reward_sum / k_count;
+    rec.z = results[0].first_z;
+    rec.learning_rate = optimiser.learning_rate();
+    rec.gradient_norm = optimiser.ascend(policy.network().parameters(), gradient);
+    return rec;
+  }
+
  private:
   struct Worker {
     S solver;
     MpcController<S> controller;
     explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
   };
+
+  // What a re-deciding rollout returns: its summary, the score (d log-density / d theta of its
+  // noise, up to the 1/sigma the estimate needs: see RedecisionEstimator), the first decision.
+  struct RedecisionRollout {
+    RewardContext::EpisodeSummary summary{};
+    Eigen::VectorXd score;
+    Eigen::VectorXd first_z;
+    Observation observation = Observation::Zero();
+  };
+
+  RedecisionRollout redecision_rollout(Worker& w, const TrainingStage<Sc>& stage,
+                                       std::uint64_t seed, const Policy& policy,
+                                       std::uint64_t noise, double sign) {
+    Sc sc(stage.scenario, seed);
+    const auto& settings = w.solver.problem().settings();
+    const bool in_parameters = options_.redecision_estimator == RedecisionEstimator::parameter;
+    RedecisionRollout out;
+    out.observation = observe(sc, sc.ego_start());
+    out.score = Eigen::VectorXd::Zero(policy.network().parameters().size());
+    std::optional<Policy> perturbed;
+    if (in_parameters && sign != 0) {
+      Random r(noise);
+      for (Eigen::Index j = 0; j < out.score.size(); ++j) out.score(j) = r.normal();
+      perturbed.emplace(policy);
+      perturbed->network().parameters() += sign * options_.parameter_std * out.score;
+      out.score /= options_.parameter_std;
+    }
+    const Policy& acting = perturbed ? *perturbed : policy;
+    const int n = decision_size(policy.layout());
+    const double sigma = options_.perturbation_std;
+    std::uint64_t decision = 0;
+    Mlp::Tape tape;
+    auto decide = [&](const Observation& o, double t) {
+      Eigen::VectorXd z = acting.decide(o, t, tape);
+      if (!in_parameters && sign != 0) {
+        Random r(derive_seed(noise, decision));
+        Eigen::VectorXd d(n);
+        for (int j = 0; j < n; ++j) d(j) = r.normal();
+        z = policy.output_map().apply(Policy::output(tape) + sign * sigma * d, o, t);
+        out.score += policy.output_gradient(tape, d) / sigma;
+      }
+      if (decision++ == 0) out.first_z = z;
+      return policy.layout() == LayoutKind::augmented
+                 ? decision_tracking<AugmentedLayout, Model>(z, settings, t)
+                 : decision_tracking<Se3Layout, Model>(z, settings, t);
+    };
+    EpisodeOptions eo = options_.episode;
+    eo.decision_period = policy.schedule().period;
+    const Episode<Model> ep = run_episode(sc, w.controller, decide, eo);
+    out.summary = {ep.outcome, ep.merged, ep.collision_speed_sq, ep.duration};
+    return out;
+  }
 
   // Centred ranks over all rewards of the update, returned in the same nesting.
   static std::vector<std::vector<double>> shaped(const std::vector<std::vector<double>>& r) {

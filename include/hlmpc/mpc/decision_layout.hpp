@@ -6,12 +6,29 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/mpc/settings.hpp"
 #include "hlmpc/mpc/tracking.hpp"
 
 namespace hlmpc {
+
+/// Which decision vector a policy outputs.
+enum class LayoutKind {
+  augmented,  ///< the 13-entry z of Eq. 7 (AugmentedLayout)
+  se3         ///< the 4-entry (p_x, p_y, phi, t_tra) of the SE(3) baseline (Se3Layout)
+};
+
+/// Name of a layout kind ("augmented", "se3").
+constexpr std::string_view to_string(LayoutKind k) {
+  return k == LayoutKind::augmented ? "augmented" : "se3";
+}
+
+/// Size of z for a layout kind (13 or 4).
+constexpr int decision_size(LayoutKind k) {
+  return k == LayoutKind::augmented ? 13 : 4;
+}
 
 /// The augmented decision vector of Eq. 7: `z = [x_tra (nx), Q_max (nx), t_tra]`, world frame,
 /// absolute time. `Q~_max = max(Q_max, 0) (.) Q_x` (Hadamard product, Sec. III-B): negative entries
