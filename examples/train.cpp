@@ -56,6 +56,18 @@ struct TrainOptions {
   std::optional<double> parameter_std;
 };
 
+const char* redecision_estimator_name(hlmpc::RedecisionEstimator e) {
+  switch (e) {
+    case hlmpc::RedecisionEstimator::parameter:
+      return "parameter";
+    case hlmpc::RedecisionEstimator::output_held:
+      return "output-held";
+    case hlmpc::RedecisionEstimator::output:
+      return "output";
+  }
+  return "?";
+}
+
 // The preset with the command line's overrides applied.
 hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
   hlmpc::LearnerPreset p = hlmpc::LearnerPreset::named(o.preset);
@@ -82,9 +94,10 @@ hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
                                        : hlmpc::DecisionSchedule::once();
   }
   if (o.redecision_estimator) {
-    t.redecision_estimator = *o.redecision_estimator == "parameter"
-                                 ? hlmpc::RedecisionEstimator::parameter
-                                 : hlmpc::RedecisionEstimator::output;
+    t.redecision_estimator =
+        *o.redecision_estimator == "parameter"     ? hlmpc::RedecisionEstimator::parameter
+        : *o.redecision_estimator == "output-held" ? hlmpc::RedecisionEstimator::output_held
+                                                   : hlmpc::RedecisionEstimator::output;
   }
   if (o.parameter_std) t.parameter_std = *o.parameter_std;
   if (t.central_differences && t.estimator == hlmpc::GradientEstimator::antithetic) {
@@ -143,35 +156,33 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
                              const std::vector<int>& updates, const std::vector<std::string>& names,
                              long done) {
   const hlmpc::TrainerOptions& t = p.trainer;
-  return {
-      {"method", display_name(o.method)},
-      {"preset", p.name},
-      {"solver", o.solver},
-      {"estimator",
-       t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
-      {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
-      {"directions", t.directions},
-      {"perturbation_std", t.perturbation_std},
-      {"rank_shaping", t.rank_shaping},
-      {"output_map", p.relative_output_map ? "relative" : "paper"},
-      {"learning_rate", p.adam.learning_rate},
-      {"decay_every", p.adam.decay_every},
-      {"scenario", o.scenario},
-      {"sim", o.sim},
-      {"road", o.road},
-      {"fine_tuned_from", o.fine_tune_from},
-      {"seed", o.seed},
-      {"stage_names", names},
-      {"stage_updates", updates},
-      {"updates_done", done},
-      {"decision_period",
-       p.schedule.redecides() ? nlohmann::json(p.schedule.period) : nlohmann::json("once")},
-      {"redecision_estimator",
-       t.redecision_estimator == hlmpc::RedecisionEstimator::parameter ? "parameter" : "output"},
-      {"parameter_std", t.parameter_std},
-      {"central_differences", t.central_differences},
-      {"scenarios_per_update", t.scenarios_per_update},
-      {"max_iterations", o.max_iterations}};
+  return {{"method", display_name(o.method)},
+          {"preset", p.name},
+          {"solver", o.solver},
+          {"estimator",
+           t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
+          {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
+          {"directions", t.directions},
+          {"perturbation_std", t.perturbation_std},
+          {"rank_shaping", t.rank_shaping},
+          {"output_map", p.relative_output_map ? "relative" : "paper"},
+          {"learning_rate", p.adam.learning_rate},
+          {"decay_every", p.adam.decay_every},
+          {"scenario", o.scenario},
+          {"sim", o.sim},
+          {"road", o.road},
+          {"fine_tuned_from", o.fine_tune_from},
+          {"seed", o.seed},
+          {"stage_names", names},
+          {"stage_updates", updates},
+          {"updates_done", done},
+          {"decision_period",
+           p.schedule.redecides() ? nlohmann::json(p.schedule.period) : nlohmann::json("once")},
+          {"redecision_estimator", redecision_estimator_name(t.redecision_estimator)},
+          {"parameter_std", t.parameter_std},
+          {"central_differences", t.central_differences},
+          {"scenarios_per_update", t.scenarios_per_update},
+          {"max_iterations", o.max_iterations}};
 }
 
 std::string csv_header(int nz) {
@@ -205,7 +216,14 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
           const typename S::Settings& solver_settings, const World* world) {
   // Every rank runs this loop; the rollouts are split over the ranks, rank 0 writes the files.
   const bool root = !world || world->root();
-  const hlmpc::LearnerPreset preset = learner_for(o);
+  const hlmpc::LearnerPreset preset = [&] {
+    hlmpc::LearnerPreset p = learner_for(o);
+    // Fine-tuning keeps the source policy's schedule unless --decision-period says otherwise.
+    if (!o.fine_tune_from.empty() && !o.decision_period) {
+      p.schedule = hlmpc::load_policy(fs::path(o.fine_tune_from) / "policy.json").policy.schedule();
+    }
+    return p;
+  }();
   const std::vector<int> updates =
       parse_updates(o.updates, o.method, !o.fine_tune_from.empty(), preset);
   const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o, updates, c3);
@@ -258,6 +276,16 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
                                   " layout, but " + display_name(o.method) + " needs " +
                                   std::string(hlmpc::to_string(layout)));
     }
+    if (preset.schedule != state->policy.schedule()) {
+      if (preset.schedule.frame != state->policy.schedule().frame) {
+        throw std::invalid_argument(
+            "--decision-period " + o.decision_period.value_or("") + ": " + from.string() +
+            " was trained with the " +
+            std::string(hlmpc::to_string(state->policy.schedule().frame)) +
+            " observation frame, which that period does not use (docs/learning.md)");
+      }
+      state->policy.set_schedule(preset.schedule);
+    }
     if (!state->has_optimiser) {  // a shipped policy: a fresh optimiser
       state->optimiser = hlmpc::Adam(state->policy.network().parameters().size(), preset.adam);
       state->has_optimiser = true;
@@ -282,7 +310,14 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
   to.seed = o.seed;
   to.threads = threads_for(o.sim, o.threads);
 #if HLMPC_HAVE_MPI
-  if (world && world->size() > 1) to.exchange = hlmpc::distributed::rollout_exchange(*world);
+  if (world && world->size() > 1) {
+    if (state->policy.schedule().redecides()) {
+      throw std::invalid_argument(
+          "re-deciding training runs in one process (docs/distributed.md): under mpirun, give "
+          "--decision-period once, or run without mpirun");
+    }
+    to.exchange = hlmpc::distributed::rollout_exchange(*world);
+  }
 #endif
   hlmpc::Trainer<Sc, S> trainer(S(problem, solver_settings), to);
 
@@ -438,10 +473,10 @@ int main(int argc, char** argv) {
       });
   app.add_option_function<std::string>(
          "--redecision-estimator", [&o](const std::string& v) { o.redecision_estimator = v; },
-         "re-deciding policies: output (noise on the network's output at every decision, "
-         "through each decision's tape) or parameter (one perturbation of the weights per "
-         "rollout, ES style)")
-      ->check(CLI::IsMember({"output", "parameter"}));
+         "re-deciding policies: output (noise on the network's output, a fresh direction at "
+         "every decision, through each decision's tape), output-held (one direction held over "
+         "the episode) or parameter (one perturbation of the weights per rollout, ES style)")
+      ->check(CLI::IsMember({"output", "output-held", "parameter"}));
   app.add_option_function<double>(
          "--parameter-std", [&o](double v) { o.parameter_std = v; },
          "--redecision-estimator parameter: the noise on the weights (0.02)")

@@ -54,6 +54,16 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(eval_bad_trials PROPERTIES WILL_FAIL TRUE)
   add_test(NAME eval_bad_method COMMAND hlmpc-eval --method mpc-xx)
   set_tests_properties(eval_bad_method PROPERTIES WILL_FAIL TRUE)
+  foreach(bad 0 -0.5 nan often)
+    string(MAKE_C_IDENTIFIER "${bad}" name)
+    add_test(NAME eval_bad_decision_period_${name} COMMAND hlmpc-eval --method mpc-he --trials 2 --decision-period ${bad})
+    set_tests_properties(eval_bad_decision_period_${name} PROPERTIES PASS_REGULAR_EXPRESSION "--decision-period")
+    add_test(NAME eval_bad_decision_period_${name}_fails COMMAND hlmpc-eval --method mpc-he --trials 2 --decision-period ${bad})
+    set_tests_properties(eval_bad_decision_period_${name}_fails PROPERTIES WILL_FAIL TRUE)
+  endforeach()
+  add_test(NAME eval_decision_period_json COMMAND hlmpc-eval --method mpc-he --trials 2 --threads 2 --decision-period 1.5
+                                         --json ${CMAKE_CURRENT_BINARY_DIR}/eval_period.json)
+  set_tests_properties(eval_decision_period_json PROPERTIES PASS_REGULAR_EXPRESSION "MPC-HE +2 ")
 
   # One episode, plotted by the repository's script where Python has matplotlib.
   find_program(HLMPC_PLOT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -122,16 +132,34 @@ if(HLMPC_BUILD_EXAMPLES)
 
   # The default learner learns: a short run beats the untrained policy by 20 points.
   add_test(NAME train_improves_success COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
-           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2)
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2 60
+           "--method mpc-crl --seed 21 --threads 2 --updates 0,0,0"
+           "--method mpc-crl --seed 21 --threads 2 --updates 4,16,20")
   set_tests_properties(train_improves_success PROPERTIES PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
+  # Re-deciding every second beats deciding once with the same short budget (measured: 83.5 %
+  # against 78.0 % on these 200 held-out scenarios; docs/results.md for three full seeds).
+  add_test(NAME train_redeciding_beats_once COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.03 200
+           "--method mpc-crl --seed 31 --threads 2 --updates 10,30,60 --scenarios-per-update 4"
+           "--method mpc-crl --seed 31 --threads 2 --updates 10,30,60 --scenarios-per-update 4 --decision-period 1")
+  set_tests_properties(train_redeciding_beats_once PROPERTIES PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
+  # A killed re-deciding run resumes byte-identically too.
+  add_test(NAME train_resume_redeciding_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
+           $<TARGET_FILE:hlmpc-train> ${train_dir}/resume_redeciding "8\\|10" resume
+           --method mpc-crl --seed 7 --updates 4,4,4 --checkpoint-every 2 --threads 2 --decision-period 1)
+  set_tests_properties(train_resume_redeciding_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
   # The paper's preset, and bad values of the learner's options.
   add_test(NAME train_paper_preset COMMAND hlmpc-train --method mpc-crl --preset paper --updates 1,1,1 --out ${train_dir}/paper)
   set_tests_properties(train_paper_preset PROPERTIES PASS_REGULAR_EXPRESSION "MPC-CRL: 3 updates")
   foreach(bad "--preset;fast" "--estimator;newton" "--perturb;weights" "--directions;0"
               "--perturbation-std;-1" "--rank-shaping;maybe" "--output-map;polar"
-              "--learning-rate;0" "--decay-every;0" "--solver;simplex" "--scenarios-per-update;0")
+              "--learning-rate;0" "--decay-every;0" "--solver;simplex" "--scenarios-per-update;0"
+              "--decision-period;0" "--decision-period;-1" "--redecision-estimator;newton"
+              "--parameter-std;0")
     list(GET bad 0 flag)
     string(REPLACE "--" "" name ${flag})
+    list(GET bad 1 value)
+    string(MAKE_C_IDENTIFIER "${name}_${value}" name)
     add_test(NAME train_bad_${name} COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 ${bad} --out ${train_dir}/bad_${name})
     list(GET bad 1 value)
     set_tests_properties(train_bad_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${flag}.*${value}|${value}.*${flag}|${flag}")

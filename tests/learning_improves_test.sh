@@ -1,27 +1,31 @@
 #!/usr/bin/env bash
-# A short seeded training run with the default learner raises the success rate on a fixed
-# evaluation set by a margin over the untrained policy (same seed, same network initialisation).
-# Usage: learning_improves_test.sh HLMPC_TRAIN HLMPC_EVAL WORK_DIR MARGIN
+# One seeded training run beats another, its baseline, on a fixed set of held-out curriculum-3
+# scenarios, by a margin in success rate: the default learner against the untrained policy
+# (same seed, same network initialisation), or re-deciding against deciding once (same budget).
+# Usage: learning_improves_test.sh HLMPC_TRAIN HLMPC_EVAL WORK_DIR MARGIN TRIALS \
+#          "BASELINE TRAINING ARGS" "CANDIDATE TRAINING ARGS"
 set -euo pipefail
 train=$1
 eval=$2
 work=$3
 margin=$4
+trials=$5
+read -r -a baseline_args <<< "$6"
+read -r -a candidate_args <<< "$7"
 rm -rf "$work"
 mkdir -p "$work"
-common=(--method mpc-crl --seed 21 --threads 2)
-"$train" "${common[@]}" --updates 0,0,0 --out "$work/untrained" > "$work/untrained.log" 2>&1
-"$train" "${common[@]}" --updates 4,16,20 --out "$work/trained" > "$work/trained.log" 2>&1
+"$train" "${baseline_args[@]}" --out "$work/baseline" > "$work/baseline.log" 2>&1
+"$train" "${candidate_args[@]}" --out "$work/candidate" > "$work/candidate.log" 2>&1
 rate() {
-  "$eval" --method mpc-crl --policy "$1/policy.json" --trials 60 --seed 9090 --threads 2 \
+  "$eval" --method mpc-crl --policy "$1/policy.json" --trials "$trials" --seed 9090 --threads 2 \
     --json "$1/eval.json" > /dev/null 2>&1
   sed -n 's/^ *"success": \([0-9.eE+-]*\),*$/\1/p' "$1/eval.json"
 }
-before=$(rate "$work/untrained")
-after=$(rate "$work/trained")
-echo "success on 60 held-out curriculum-3 scenarios: untrained $before, trained $after"
+before=$(rate "$work/baseline")
+after=$(rate "$work/candidate")
+echo "success on $trials held-out curriculum-3 scenarios: baseline ($6) $before, candidate ($7) $after"
 awk -v b="$before" -v a="$after" -v m="$margin" 'BEGIN { exit !(a >= b + m) }' || {
-  echo "the trained policy does not beat the untrained one by $margin" >&2
+  echo "the candidate does not beat the baseline by $margin" >&2
   exit 1
 }
-echo "training raised the success rate by at least $margin"
+echo "the candidate raised the success rate by at least $margin"

@@ -41,6 +41,10 @@ enum class RedecisionEstimator {
   /// decision's own tape, `sum_i J_i' d_i / sigma` per rollout (with one decision it is the
   /// once-per-episode output-space estimate).
   output,
+  /// As `output`, but one direction held over all decisions of a rollout (`d_i = d`): the
+  /// noise of the once-per-episode estimator, applied at every decision. Not an unbiased
+  /// likelihood-ratio estimate once the decisions differ, but lower in variance.
+  output_held,
   /// One perturbation of the network's parameters per rollout, held over the episode (ES/ARS
   /// style): `theta +- parameter_std eps`.
   parameter
@@ -339,7 +343,8 @@ class Trainer {
     auto decide = [&](const Observation& o, double t) {
       Eigen::VectorXd z = acting.decide(o, t, tape);
       if (!in_parameters && sign != 0) {
-        Random r(derive_seed(noise, decision));
+        const bool held = options_.redecision_estimator == RedecisionEstimator::output_held;
+        Random r(derive_seed(noise, held ? 0 : decision));
         Eigen::VectorXd d(n);
         for (int j = 0; j < n; ++j) d(j) = r.normal();
         z = policy.output_map().apply(Policy::output(tape) + sign * sigma * d, o, t);
