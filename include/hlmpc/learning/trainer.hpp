@@ -33,7 +33,7 @@ enum class PerturbationSpace {
 };
 
 /// How the trainer estimates the gradient when the policy re-decides during the episode
-/// (DecisionSchedule::redecides) and the reward needs the episode. Both run antithetic pairs of
+/// (DecisionSchedule::redecides) and the reward needs the episode. Each runs antithetic pairs of
 /// rollouts per scenario, `directions` pairs, and difference their (rank-shaped) rewards.
 enum class RedecisionEstimator {
   /// Gaussian noise on the network's output at every decision, a fresh direction per decision
