@@ -226,6 +226,12 @@ if(HLMPC_HAVE_PYTHON_MODULE AND HLMPC_BUILD_EXAMPLES)
              COMMAND bash -c "rm -rf ${torch_dir} && ${HLMPC_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/train_torch.py --out ${torch_dir}/policy.json --updates 1,1,1 --scenarios 2 --directions 1 && $<TARGET_FILE:hlmpc-eval> --method mpc-crl --policy ${torch_dir}/policy.json --trials 2")
     set_tests_properties(python_train_torch PROPERTIES ENVIRONMENT "${python_env}"
                          PASS_REGULAR_EXPRESSION "MPC-CRL +2 ")
+    # The PPO baseline on DecisionEnv, a few seconds of it; its policy file runs in hlmpc-eval.
+    set(ppo_dir ${CMAKE_CURRENT_BINARY_DIR}/ppo_test)
+    add_test(NAME python_ppo_decisions
+             COMMAND bash -c "rm -rf ${ppo_dir} && mkdir -p ${ppo_dir} && ${HLMPC_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/ppo_decisions.py --out ${ppo_dir}/policy.json --minutes 0.05 --envs 2 --threads 2 && $<TARGET_FILE:hlmpc-eval> --method mpc-crl --policy ${ppo_dir}/policy.json --trials 2")
+    set_tests_properties(python_ppo_decisions PROPERTIES ENVIRONMENT "${python_env}"
+                         PASS_REGULAR_EXPRESSION "MPC-CRL +2 ")
   else()
     message(STATUS "python3-torch missing: the PyTorch training example's test is skipped")
   endif()
