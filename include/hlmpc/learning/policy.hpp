@@ -59,6 +59,7 @@ struct DecisionSchedule {
   bool redecides() const { return std::isfinite(period); }
   /// Throws hlmpc::invalid_argument on a period that is not positive.
   void validate() const { validate_decision_period(period); }
+  /// Equal when the period and the frame are.
   bool operator==(const DecisionSchedule&) const = default;
 };
 
