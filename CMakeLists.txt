@@ -45,6 +45,11 @@ if(HLMPC_TOP_LEVEL)
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endif()
 
+# The programs library (src/programs): for the programs, the Python module, the benchmarks and
+# the tests only; never installed.
+if(HLMPC_BUILD_EXAMPLES OR HLMPC_BUILD_PYTHON OR HLMPC_BUILD_TESTS OR HLMPC_BUILD_BENCHMARKS)
+  add_subdirectory(src/programs)
+endif()
 if(HLMPC_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()

@@ -9,6 +9,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/testing/lane_change_instances.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 #ifdef HLMPC_HAVE_IPOPT
 #include "hlmpc/solvers/ipopt_solver.hpp"
 #endif

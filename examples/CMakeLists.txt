@@ -3,20 +3,17 @@ target_link_libraries(hlmpc-models-demo PRIVATE hlmpc::hlmpc hlmpc_warnings)
 
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# The programs below share the programs library (src/programs): the solvers, compiled once.
 add_executable(hlmpc-solve solve.cpp)
-target_link_libraries(hlmpc-solve PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
-                                          hlmpc_warnings)
-if(HLMPC_HAVE_IPOPT)
-  target_link_libraries(hlmpc-solve PRIVATE hlmpc_ipopt)
-endif()
+target_link_libraries(hlmpc-solve PRIVATE hlmpc_programs_solve CLI11::CLI11 hlmpc_warnings)
 add_executable(hlmpc-closed-loop closed_loop.cpp)
-target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc::hlmpc hlmpc_warnings)
+target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc_programs hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
 # The closed-loop programs: command line (CLI11) and JSON output.
 foreach(program eval episode train stress search policy)
   add_executable(hlmpc-${program} ${program}.cpp)
-  target_link_libraries(hlmpc-${program} PRIVATE hlmpc::hlmpc CLI11::CLI11
+  target_link_libraries(hlmpc-${program} PRIVATE hlmpc_programs CLI11::CLI11
                                                  nlohmann_json::nlohmann_json hlmpc_warnings)
   if(HLMPC_HAVE_SUMO)
     target_link_libraries(hlmpc-${program} PRIVATE hlmpc_sumo)
@@ -43,7 +40,7 @@ if(HLMPC_HAVE_MPI)
   set(HLMPC_MPIEXEC ${MPIEXEC_EXECUTABLE} PARENT_SCOPE)
 endif()
 
-# The data the programs find beside their bin/ directory (programs/program_files.hpp): the
+# The data the programs find beside their bin/ directory (src/programs/files.hpp): the
 # shipped policies and the plotting scripts, copied into the build tree and installed alike.
 file(GLOB hlmpc_shipped_policies CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/policies/*.json)
 file(GLOB hlmpc_plot_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/plot_*.py)

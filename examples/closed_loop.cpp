@@ -8,7 +8,12 @@
 #include <vector>
 
 #include "demo_arguments.hpp"
-#include "hlmpc/hlmpc.hpp"
+#include "hlmpc/mpc/decision_layout.hpp"
+#include "hlmpc/mpc/problem.hpp"
+#include "hlmpc/solvers/nlopt_solver.hpp"
+// The structured solver for the dynamic bicycle, precompiled in the programs library; a program
+// of your own includes "hlmpc/solvers/structured_solver.hpp" instead and compiles it itself.
+#include "programs/solvers.hpp"
 
 int main(int argc, char** argv) {
   if (const int rc = programs::demo_arguments(

@@ -9,8 +9,10 @@
 #include <iostream>
 #include <sstream>
 
+#include "hlmpc/closed_loop/controller.hpp"
+#include "hlmpc/closed_loop/evaluation.hpp"  // trial_seed: the scenarios of hlmpc-eval
 #include "hlmpc/io/atomic_file.hpp"
-#include "program_support.hpp"
+#include "programs/options.hpp"
 
 namespace {
 

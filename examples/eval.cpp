@@ -8,8 +8,8 @@
 #include <optional>
 #include <sstream>
 
-#include "evaluation_run.hpp"
 #include "hlmpc/io/atomic_file.hpp"
+#include "programs/evaluation.hpp"
 
 namespace {
 

@@ -2,7 +2,8 @@
 #include <cstdio>
 
 #include "demo_arguments.hpp"
-#include "hlmpc/hlmpc.hpp"
+#include "hlmpc/models/dynamic_bicycle.hpp"
+#include "hlmpc/models/kinematic_bicycle.hpp"
 
 int main(int argc, char** argv) {
   if (const int rc = programs::demo_arguments(

@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "hlmpc/io/policy_file.hpp"
-#include "program_files.hpp"
+#include "programs/files.hpp"
 
 namespace {
 

@@ -8,7 +8,8 @@
 #include <iostream>
 
 #include "hlmpc/io/atomic_file.hpp"
-#include "program_support.hpp"
+#include "hlmpc/learning/decision_search.hpp"
+#include "programs/options.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 #include <iostream>
 #include <sstream>
 
-#include "program_files.hpp"
-#include "solve_run.hpp"
+#include "programs/files.hpp"
+#include "programs/solve.hpp"
 
 using programs::Car;
 using programs::solve_one;

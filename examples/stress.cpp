@@ -13,13 +13,18 @@
 #include <numbers>
 #include <thread>
 
+#include "hlmpc/closed_loop/controller.hpp"
 #include "hlmpc/core/parallel.hpp"
+#include "hlmpc/core/random.hpp"
 #include "hlmpc/io/atomic_file.hpp"
-#include "program_support.hpp"
+#include "programs/options.hpp"
 
 namespace {
 
 using namespace programs;
+
+// The interior-point solver, which is also the active-set solver's cold start.
+using StressedSolver = hlmpc::StructuredSolver<Car>;
 
 // An instance of the lane-change family, stretched to extremes in a quarter of the draws each:
 // v_x near 0, large headings, off-road starts, extreme and negative z entries, t_tra far outside
@@ -94,7 +99,7 @@ int main(int argc, char** argv) {
         Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(settings));
     hlmpc::StructuredSolverSettings ss;
     ss.max_iterations = max_iterations;
-    const Solver prototype(problem, ss);
+    const StressedSolver prototype(problem, ss);
     const auto& ms = problem.settings();
 
     Counts solves;
@@ -102,8 +107,8 @@ int main(int argc, char** argv) {
     std::atomic<int> done{0};
     std::mutex progress_mutex;
     hlmpc::parallel_for(instances, threads, [&](int, std::size_t i) {
-      thread_local std::unique_ptr<Solver> solver;
-      if (!solver) solver = std::make_unique<Solver>(prototype);
+      thread_local std::unique_ptr<StressedSolver> solver;
+      if (!solver) solver = std::make_unique<StressedSolver>(prototype);
       hlmpc::Random r(hlmpc::derive_seed(seed, static_cast<std::uint64_t>(i)));
       const auto in = random_instance(r, ms);
       try {
@@ -132,11 +137,11 @@ int main(int argc, char** argv) {
     ProgressLine p2("episodes", "episodes");
     done = 0;
     hlmpc::parallel_for(episodes, threads, [&](int, std::size_t i) {
-      thread_local std::unique_ptr<Solver> solver;
-      thread_local std::unique_ptr<hlmpc::MpcController<Solver>> controller;
+      thread_local std::unique_ptr<StressedSolver> solver;
+      thread_local std::unique_ptr<hlmpc::MpcController<StressedSolver>> controller;
       if (!solver) {
-        solver = std::make_unique<Solver>(prototype);
-        controller = std::make_unique<hlmpc::MpcController<Solver>>(*solver);
+        solver = std::make_unique<StressedSolver>(prototype);
+        controller = std::make_unique<hlmpc::MpcController<StressedSolver>>(*solver);
       }
       hlmpc::Random r(hlmpc::derive_seed(seed ^ 0xe915ull, static_cast<std::uint64_t>(i)));
       hlmpc::LaneChangeScenario sc(settings, hlmpc::derive_seed(seed, 1000000u + i));

@@ -13,8 +13,11 @@
 #include <sstream>
 
 #include "hlmpc/io/atomic_file.hpp"
-#include "program_mpi.hpp"
-#include "program_support.hpp"
+#include "hlmpc/learning/curriculum.hpp"
+#include "hlmpc/learning/presets.hpp"
+#include "hlmpc/learning/trainer.hpp"
+#include "programs/mpi_world.hpp"
+#include "programs/options.hpp"
 #if HLMPC_HAVE_MPI
 #include "hlmpc/distributed/training.hpp"
 #endif
@@ -25,12 +28,13 @@ using namespace programs;
 namespace fs = std::filesystem;
 
 struct TrainOptions {
-  Method method = Method::crl;
+  // Method, scenario, simulator, road, solver and iteration cap, as the other programs take them.
+  CommonOptions common = [] {
+    CommonOptions c;
+    c.method = Method::crl;
+    return c;
+  }();
   std::string preset = "hlmpc";
-  std::string solver = "active-set";
-  std::string scenario = "paper";
-  std::string sim = "numeric";
-  std::string road = "straight";
   std::string fine_tune_from;  // --sim sumo: the numerical run whose policy.json is fine-tuned
   std::uint64_t seed = 1;
   std::string updates;
@@ -38,7 +42,6 @@ struct TrainOptions {
   std::string resume;
   std::string out;
   int checkpoint_every = 10;
-  int max_iterations = 200;
   bool plot = false;
   // Overrides of the preset (unset: the preset's value).
   std::optional<bool> central;
@@ -148,17 +151,17 @@ hlmpc::Curriculum<Sc> curriculum_for(const TrainOptions& o, const std::vector<in
   if (!o.fine_tune_from.empty()) {
     return {{{"SUMO-C3", c3, hlmpc::lane_change_reward_with(2.0), updates[0]}}};
   }
-  return o.method == Method::rl ? hlmpc::rl_curriculum<Sc>(updates[0])
-                                : hlmpc::crl_curriculum<Sc>(updates);
+  return o.common.method == Method::rl ? hlmpc::rl_curriculum<Sc>(updates[0])
+                                       : hlmpc::crl_curriculum<Sc>(updates);
 }
 
 nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& p,
                              const std::vector<int>& updates, const std::vector<std::string>& names,
                              long done) {
   const hlmpc::TrainerOptions& t = p.trainer;
-  return {{"method", display_name(o.method)},
+  return {{"method", display_name(o.common.method)},
           {"preset", p.name},
-          {"solver", o.solver},
+          {"solver", o.common.solver},
           {"estimator",
            t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
           {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
@@ -168,9 +171,9 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
           {"output_map", p.relative_output_map ? "relative" : "paper"},
           {"learning_rate", p.adam.learning_rate},
           {"decay_every", p.adam.decay_every},
-          {"scenario", o.scenario},
-          {"sim", o.sim},
-          {"road", o.road},
+          {"scenario", o.common.scenario},
+          {"sim", o.common.sim},
+          {"road", o.common.road},
           {"fine_tuned_from", o.fine_tune_from},
           {"seed", o.seed},
           {"stage_names", names},
@@ -182,7 +185,7 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
           {"parameter_std", t.parameter_std},
           {"central_differences", t.central_differences},
           {"scenarios_per_update", t.scenarios_per_update},
-          {"max_iterations", o.max_iterations}};
+          {"max_iterations", o.common.max_iterations}};
 }
 
 std::string csv_header(int nz) {
@@ -211,9 +214,8 @@ std::vector<std::string> read_rows(const fs::path& csv, long keep, double& wall)
   return rows;
 }
 
-template <class Sc, class S>
-int train(const TrainOptions& o, const typename Sc::Settings& c3,
-          const typename S::Settings& solver_settings, const World* world) {
+template <class Sc>
+int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* world) {
   // Every rank runs this loop; the rollouts are split over the ranks, rank 0 writes the files.
   const bool root = !world || world->root();
   const hlmpc::LearnerPreset preset = [&] {
@@ -225,12 +227,12 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     return p;
   }();
   const std::vector<int> updates =
-      parse_updates(o.updates, o.method, !o.fine_tune_from.empty(), preset);
+      parse_updates(o.updates, o.common.method, !o.fine_tune_from.empty(), preset);
   const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o, updates, c3);
   curriculum.validate();
   std::vector<std::string> names;
   for (const auto& s : curriculum.stages) names.push_back(s.name);
-  const hlmpc::LayoutKind layout = layout_of(o.method);
+  const hlmpc::LayoutKind layout = layout_of(o.common.method);
   const int nz = hlmpc::decision_size(layout);
   const fs::path out(o.out);
   prepare_output_directory(o.out, "--out");
@@ -273,7 +275,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     if (state->policy.layout() != layout) {
       throw std::invalid_argument("--resume " + o.fine_tune_from + ": its policy has the " +
                                   std::string(hlmpc::to_string(state->policy.layout())) +
-                                  " layout, but " + display_name(o.method) + " needs " +
+                                  " layout, but " + display_name(o.common.method) + " needs " +
                                   std::string(hlmpc::to_string(layout)));
     }
     if (preset.schedule != state->policy.schedule()) {
@@ -308,7 +310,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
       Car{}, hlmpc::mpc_settings_for<Sc, Car>(curriculum.stages.front().scenario));
   hlmpc::TrainerOptions to = preset.trainer;
   to.seed = o.seed;
-  to.threads = threads_for(o.sim, o.threads);
+  to.threads = threads_for(o.common.sim, o.threads);
 #if HLMPC_HAVE_MPI
   if (world && world->size() > 1) {
     if (state->policy.schedule().redecides()) {
@@ -319,65 +321,68 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3,
     to.exchange = hlmpc::distributed::rollout_exchange(*world);
   }
 #endif
-  hlmpc::Trainer<Sc, S> trainer(S(problem, solver_settings), to);
+  return with_solver(o.common, problem, [&](const auto& solver) {
+    hlmpc::Trainer<Sc, std::decay_t<decltype(solver)>> trainer(solver, to);
 
-  bool plot_ok = true;
-  auto save = [&](long done) {
-    if (!root) return;
-    std::string csv = csv_header(nz);
-    for (const auto& r : rows) csv += r;
-    hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
-    state->training = training_json(o, preset, updates, names, done);
-    hlmpc::save_policy(out / "checkpoint.json", *state);
-    if (o.plot)
-      plot_ok =
-          run_plot_script("plot_training.py", {"--out", (out / "rewards.png").string(), o.out});
-  };
+    bool plot_ok = true;
+    auto save = [&](long done) {
+      if (!root) return;
+      std::string csv = csv_header(nz);
+      for (const auto& r : rows) csv += r;
+      hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
+      state->training = training_json(o, preset, updates, names, done);
+      hlmpc::save_policy(out / "checkpoint.json", *state);
+      if (o.plot)
+        plot_ok =
+            run_plot_script("plot_training.py", {"--out", (out / "rewards.png").string(), o.out});
+    };
 
-  const long total = curriculum.total_updates();
-  ProgressLine progress("update", "updates");
-  double smoothed = NAN;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (long u = start; u < total; ++u) {
-    const int si = curriculum.stage_at(u);
-    const auto rec = trainer.update(state->policy, state->optimiser, curriculum.stages[si], u, si);
+    const long total = curriculum.total_updates();
+    ProgressLine progress("update", "updates");
+    double smoothed = NAN;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long u = start; u < total; ++u) {
+      const int si = curriculum.stage_at(u);
+      const auto rec =
+          trainer.update(state->policy, state->optimiser, curriculum.stages[si], u, si);
 #if HLMPC_HAVE_MPI
-    if (world && world->size() > 1) hlmpc::distributed::synchronise(*world, state->policy);
+      if (world && world->size() > 1) hlmpc::distributed::synchronise(*world, state->policy);
 #endif
-    smoothed = std::isnan(smoothed) ? rec.reward : 0.8 * smoothed + 0.2 * rec.reward;
-    const double wall =
-        wall_offset + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::ostringstream row;
-    row << u << "," << names[si] << "," << cell(rec.reward) << "," << hlmpc::to_string(rec.outcome)
-        << "," << cell(rec.gradient_norm) << "," << cell(rec.learning_rate) << "," << cell(wall)
-        << "," << rec.rollouts;
-    for (int i = 0; i < rec.z.size(); ++i) row << "," << cell(rec.z(i));
-    rows.push_back(row.str() + "\n");
-    const long done = u + 1;
-    const bool stage_end = done == total || curriculum.stage_at(done) != si;
-    if (done % o.checkpoint_every == 0 || stage_end) save(done);
-    if (!root) continue;
-    if (stage_end) {
-      hlmpc::save_policy(out / ("policy_" + names[si] + ".json"), *state);
+      smoothed = std::isnan(smoothed) ? rec.reward : 0.8 * smoothed + 0.2 * rec.reward;
+      const double wall =
+          wall_offset +
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::ostringstream row;
+      row << u << "," << names[si] << "," << cell(rec.reward) << ","
+          << hlmpc::to_string(rec.outcome) << "," << cell(rec.gradient_norm) << ","
+          << cell(rec.learning_rate) << "," << cell(wall) << "," << rec.rollouts;
+      for (int i = 0; i < rec.z.size(); ++i) row << "," << cell(rec.z(i));
+      rows.push_back(row.str() + "\n");
+      const long done = u + 1;
+      const bool stage_end = done == total || curriculum.stage_at(done) != si;
+      if (done % o.checkpoint_every == 0 || stage_end) save(done);
+      if (!root) continue;
+      if (stage_end) {
+        hlmpc::save_policy(out / ("policy_" + names[si] + ".json"), *state);
+      }
+      progress.update(static_cast<int>(done), static_cast<int>(total));
+      if (!::isatty(2) && (done % 25 == 0 || done == total)) {
+        std::fprintf(stderr, "  %s, smoothed reward %.2f\n", names[si].c_str(), smoothed);
+      }
     }
-    progress.update(static_cast<int>(done), static_cast<int>(total));
-    if (!::isatty(2) && (done % 25 == 0 || done == total)) {
-      std::fprintf(stderr, "  %s, smoothed reward %.2f\n", names[si].c_str(), smoothed);
-    }
-  }
-  if (start >= total) save(total);
-  if (!root) return 0;
-  hlmpc::save_policy(out / "policy.json", *state);
-  std::printf("%s: %ld updates, final smoothed reward %.2f; wrote %s/policy.json\n",
-              display_name(o.method).c_str(), total, smoothed, o.out.c_str());
-  if (o.plot) return plot_ok ? 0 : 3;
-  std::printf(
-      "plot: /usr/bin/python3 scripts/plot_training.py --out %s/rewards.png %s (or run "
-      "with --plot)\n",
-      o.out.c_str(), o.out.c_str());
-  return 0;
+    if (start >= total) save(total);
+    if (!root) return 0;
+    hlmpc::save_policy(out / "policy.json", *state);
+    std::printf("%s: %ld updates, final smoothed reward %.2f; wrote %s/policy.json\n",
+                display_name(o.common.method).c_str(), total, smoothed, o.out.c_str());
+    if (o.plot) return plot_ok ? 0 : 3;
+    std::printf(
+        "plot: /usr/bin/python3 scripts/plot_training.py --out %s/rewards.png %s (or run "
+        "with --plot)\n",
+        o.out.c_str(), o.out.c_str());
+    return 0;
+  });
 }
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -385,7 +390,7 @@ int main(int argc, char** argv) {
       "Train the high-level policy over a curriculum (finite-difference policy gradient)."};
   TrainOptions o;
   app.add_option_function<std::string>(
-         "--method", [&o](const std::string& name) { o.method = method_names().at(name); },
+         "--method", [&o](const std::string& name) { o.common.method = method_names().at(name); },
          "mpc-crl, mpc-rl or mpc-se3-crl")
       ->required()
       ->check(CLI::IsMember({"mpc-crl", "mpc-rl", "mpc-se3-crl"}));
@@ -398,14 +403,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
   app.add_option("--out", o.out, "output directory (default: the --resume directory)");
-  app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
+  app.add_option("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
       ->check(CLI::IsMember({"paper", "reference"}))
       ->capture_default_str();
-  add_simulator_options(app, o.sim, o.road);
+  add_simulator_options(app, o.common.sim, o.common.road);
   app.add_option("--checkpoint-every", o.checkpoint_every, "updates between checkpoints")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
-  app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
+  app.add_option("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   app.add_option("--preset", o.preset,
@@ -413,11 +418,7 @@ int main(int argc, char** argv) {
                  "scenario, 13 one-sided unit perturbations of z, 100/100/100, Adam 3e-4)")
       ->check(CLI::IsMember({"hlmpc", "paper"}))
       ->capture_default_str();
-  app.add_option("--solver", o.solver,
-                 "MPC solver of the rollouts: active-set (the default) or structured (interior "
-                 "point)")
-      ->check(CLI::IsMember({"active-set", "structured"}))
-      ->capture_default_str();
+  add_solver_option(app, o.common);
   // Overrides of the preset's values, for ablations.
   app.add_flag_callback(
       "--central", [&o] { o.central = true; },
@@ -486,7 +487,7 @@ int main(int argc, char** argv) {
                "the end (needs Python with matplotlib)");
   app.footer("Example: hlmpc-train --method mpc-crl --seed 1 --out runs/crl --plot\n");
   CLI11_PARSE(app, argc, argv);
-  if (o.sim == "sumo") {
+  if (o.common.sim == "sumo") {
     if (o.resume.empty()) {
       std::cerr << "hlmpc-train: --sim sumo fine-tunes a trained policy: give --resume DIR (a "
                    "finished run of hlmpc-train)\n";
@@ -505,24 +506,9 @@ int main(int argc, char** argv) {
   std::unique_ptr<World> world;
   try {
     world = start_world(argc, argv);
-    CommonOptions common;
-    common.scenario = o.scenario;
-    common.sim = o.sim;
-    common.road = o.road;
-    return with_scenario(common, [&](auto* tag, const auto&) {
-      using Sc = std::remove_pointer_t<decltype(tag)>;
-      auto c3 = Sc::Settings::curriculum(3);
-      if constexpr (requires { c3.network.road; }) {
-        c3.network.road = o.road == "ring" ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
-      }
-      if (o.solver == "structured") {
-        hlmpc::StructuredSolverSettings ss;
-        ss.max_iterations = o.max_iterations;
-        return train<Sc, hlmpc::StructuredSolver<Car>>(o, c3, ss, world.get());
-      }
-      hlmpc::ActiveSetSolverSettings as;
-      as.max_iterations = o.max_iterations;
-      return train<Sc, hlmpc::ActiveSetSolver<Car>>(o, c3, as, world.get());
+    // The last curriculum's scenario (o.common.curriculum stays 3), on --road for SUMO.
+    return with_scenario(o.common, [&](auto* tag, const auto& c3) {
+      return train<std::remove_pointer_t<decltype(tag)>>(o, c3, world.get());
     });
   } catch (const std::exception& e) {
     std::cerr << "\nhlmpc-train: " << e.what() << "\n";

@@ -18,11 +18,8 @@ find_package(nlohmann_json 3 REQUIRED)
 pybind11_add_module(hlmpc_python MODULE NO_EXTRAS hlmpc_module.cpp)
 set_target_properties(hlmpc_python PROPERTIES OUTPUT_NAME hlmpc
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
-target_link_libraries(hlmpc_python PRIVATE hlmpc::hlmpc CLI11::CLI11 nlohmann_json::nlohmann_json
-                                           hlmpc_warnings)
-if(HLMPC_HAVE_IPOPT)
-  target_link_libraries(hlmpc_python PRIVATE hlmpc_ipopt)
-endif()
+# The programs library: the solvers and hlmpc.solve's back ends, compiled once for the programs.
+target_link_libraries(hlmpc_python PRIVATE hlmpc_programs_solve CLI11::CLI11 hlmpc_warnings)
 # Installed where the prefix's Python finds it: <prefix>/lib/python3/dist-packages (Debian).
 set(HLMPC_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
     "where cmake --install puts the Python module, relative to the prefix")

@@ -12,9 +12,13 @@
 #include <string>
 #include <vector>
 
-#include "../examples/evaluation_run.hpp"
-#include "../examples/solve_run.hpp"
+#include "hlmpc/closed_loop/controller.hpp"
+#include "hlmpc/closed_loop/decision_environment.hpp"
 #include "hlmpc/core/parallel.hpp"
+#include "hlmpc/learning/curriculum.hpp"
+#include "hlmpc/learning/presets.hpp"
+#include "programs/evaluation.hpp"
+#include "programs/solve.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "hlmpc/hlmpc.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace hlmpc_test {
 

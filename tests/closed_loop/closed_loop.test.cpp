@@ -11,6 +11,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/atomic_file.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
 

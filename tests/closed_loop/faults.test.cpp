@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "hlmpc/hlmpc.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
 

@@ -8,6 +8,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
 

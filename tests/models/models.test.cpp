@@ -5,6 +5,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/testing/check_model.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "hlmpc/hlmpc.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "hlmpc/hlmpc.hpp"
+#include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
 

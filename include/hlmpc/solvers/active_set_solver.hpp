@@ -61,28 +61,23 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   using Settings = ActiveSetSolverSettings;  ///< solver settings
 
   /// A solver for `problem`, with storage for its horizon.
-  explicit ActiveSetSolver(MpcProblem<M> problem, Settings settings = {})
-      : Qp((settings.validate(), problem.settings()), settings.max_qp_iterations,
-           settings.road_stiffness),
-        problem_(std::move(problem)),
-        settings_(settings),
-        cold_solver_(problem_, cold_settings(settings)) {
-    const int n = problem_.horizon();
-    result_.x.resize(M::nx, n + 1);
-    result_.u.resize(M::nu, n);
-  }
+  explicit ActiveSetSolver(MpcProblem<M> problem, Settings settings = {});
+  /// Copies, with the other solver's storage and last solution (its warm start).
+  ActiveSetSolver(const ActiveSetSolver& other);
+  /// Moves.
+  ActiveSetSolver(ActiveSetSolver&& other) noexcept;
+  /// Copy-assigns.
+  ActiveSetSolver& operator=(const ActiveSetSolver& other);
+  /// Move-assigns.
+  ActiveSetSolver& operator=(ActiveSetSolver&& other) noexcept;
+  ~ActiveSetSolver();  ///< Releases the storage.
 
   /// The problem.
   const MpcProblem<M>& problem() const { return problem_; }
   /// The settings.
   const Settings& settings() const { return settings_; }
   /// Replaces the settings (validated).
-  void set_settings(const Settings& s) {
-    s.validate();
-    settings_ = s;
-    Qp::set_qp_options(s.max_qp_iterations, s.road_stiffness);
-    cold_solver_.set_settings(cold_settings(s));
-  }
+  void set_settings(const Settings& s);
   /// The result of the last solve.
   const SolveResult<M>& result() const { return result_; }
   /// Riccati recursions (active-set iterations) of the last solve, over all its SQP iterations.
@@ -95,30 +90,11 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   /// of a bound start on it), without the interior point, which it falls back to as a warm start
   /// does. Throws hlmpc::invalid_argument on a non-finite entry or a trajectory of the wrong size.
   const SolveResult<M>& solve(const MpcInstance<M>& instance,
-                              const InputTrajectory<M>& initial_inputs) {
-    detail::require_initial_inputs<M>(initial_inputs, horizon());
-    const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
-    return solve(instance, WarmStart::cold);
-  }
+                              const InputTrajectory<M>& initial_inputs);
 
   /// Solves one instance; throws hlmpc::invalid_argument on a non-finite or negative entry.
   /// Non-convergence and numerical failure are statuses of the returned result.
-  const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold) {
-    instance.validate();
-    const auto t0 = Clock::now();
-    in_ = &instance;
-    result_.message.clear();
-    recursions_ = 0;
-    cold_iterations_ = 0;
-    detail::guarded_solve(
-        result_, t0, has_solution_,
-        [&] {
-          initialise(start);
-          iterate(t0);
-        },
-        [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
-    return result_;
-  }
+  const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold);
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -544,5 +520,66 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   double regularisation_ = 0.0;
   bool has_solution_ = false;
 };
+
+// Out of the class, so not inline: compiled once by an explicit instantiation (see
+// structured_solver.hpp).
+
+// Defaulted here rather than in the class, so that they are not inline either.
+template <VehicleModel M>
+ActiveSetSolver<M>::ActiveSetSolver(const ActiveSetSolver&) = default;
+template <VehicleModel M>
+ActiveSetSolver<M>::ActiveSetSolver(ActiveSetSolver&&) noexcept = default;
+template <VehicleModel M>
+ActiveSetSolver<M>& ActiveSetSolver<M>::operator=(const ActiveSetSolver&) = default;
+template <VehicleModel M>
+ActiveSetSolver<M>& ActiveSetSolver<M>::operator=(ActiveSetSolver&&) noexcept = default;
+template <VehicleModel M>
+ActiveSetSolver<M>::~ActiveSetSolver() = default;
+
+template <VehicleModel M>
+ActiveSetSolver<M>::ActiveSetSolver(MpcProblem<M> problem, Settings settings)
+    : Qp((settings.validate(), problem.settings()), settings.max_qp_iterations,
+         settings.road_stiffness),
+      problem_(std::move(problem)),
+      settings_(settings),
+      cold_solver_(problem_, cold_settings(settings)) {
+  const int n = problem_.horizon();
+  result_.x.resize(M::nx, n + 1);
+  result_.u.resize(M::nu, n);
+}
+
+template <VehicleModel M>
+void ActiveSetSolver<M>::set_settings(const Settings& s) {
+  s.validate();
+  settings_ = s;
+  Qp::set_qp_options(s.max_qp_iterations, s.road_stiffness);
+  cold_solver_.set_settings(cold_settings(s));
+}
+
+template <VehicleModel M>
+const SolveResult<M>& ActiveSetSolver<M>::solve(const MpcInstance<M>& instance,
+                                                const InputTrajectory<M>& initial_inputs) {
+  detail::require_initial_inputs<M>(initial_inputs, horizon());
+  const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
+  return solve(instance, WarmStart::cold);
+}
+
+template <VehicleModel M>
+const SolveResult<M>& ActiveSetSolver<M>::solve(const MpcInstance<M>& instance, WarmStart start) {
+  instance.validate();
+  const auto t0 = Clock::now();
+  in_ = &instance;
+  result_.message.clear();
+  recursions_ = 0;
+  cold_iterations_ = 0;
+  detail::guarded_solve(
+      result_, t0, has_solution_,
+      [&] {
+        initialise(start);
+        iterate(t0);
+      },
+      [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
+  return result_;
+}
 
 }  // namespace hlmpc

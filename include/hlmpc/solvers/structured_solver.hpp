@@ -52,23 +52,23 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   using Settings = StructuredSolverSettings;  ///< solver settings
 
   /// A solver for `problem`, with storage for its horizon.
-  explicit StructuredSolver(MpcProblem<M> problem, Settings settings = {})
-      : Step(problem.settings()), problem_(std::move(problem)), settings_(settings) {
-    settings_.validate();
-    const int n = problem_.horizon();
-    result_.x.resize(M::nx, n + 1);
-    result_.u.resize(M::nu, n);
-  }
+  explicit StructuredSolver(MpcProblem<M> problem, Settings settings = {});
+  /// Copies, with the other solver's storage and last solution (its warm start).
+  StructuredSolver(const StructuredSolver& other);
+  /// Moves.
+  StructuredSolver(StructuredSolver&& other) noexcept;
+  /// Copy-assigns.
+  StructuredSolver& operator=(const StructuredSolver& other);
+  /// Move-assigns.
+  StructuredSolver& operator=(StructuredSolver&& other) noexcept;
+  ~StructuredSolver();  ///< Releases the storage.
 
   /// The problem.
   const MpcProblem<M>& problem() const { return problem_; }
   /// The settings.
   const Settings& settings() const { return settings_; }
   /// Replaces the settings (validated).
-  void set_settings(const Settings& s) {
-    s.validate();
-    settings_ = s;
-  }
+  void set_settings(const Settings& s);
   /// The result of the last solve.
   const SolveResult<M>& result() const { return result_; }
   /// Forgets the previous solution: the next warm start falls back to a cold one.
@@ -78,28 +78,11 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   /// for example another controller's plan; throws hlmpc::invalid_argument on a non-finite entry
   /// or a trajectory of the wrong size.
   const SolveResult<M>& solve(const MpcInstance<M>& instance,
-                              const InputTrajectory<M>& initial_inputs) {
-    detail::require_initial_inputs<M>(initial_inputs, horizon());
-    const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
-    return solve(instance, WarmStart::cold);
-  }
+                              const InputTrajectory<M>& initial_inputs);
 
   /// Solves one instance; throws hlmpc::invalid_argument on a non-finite or negative entry.
   /// Non-convergence and numerical failure are statuses of the returned result.
-  const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold) {
-    instance.validate();
-    const auto t0 = Clock::now();
-    in_ = &instance;
-    result_.message.clear();
-    detail::guarded_solve(
-        result_, t0, has_solution_,
-        [&] {
-          initialise(start);
-          iterate(t0);
-        },
-        [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
-    return result_;
-  }
+  const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold);
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -541,5 +524,61 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   bool exact_ = false;
   bool has_solution_ = false;
 };
+
+// The entry points are defined out of the class, so that they are not inline: an explicit
+// instantiation (`template class StructuredSolver<DynamicBicycle>;`) then compiles them, and
+// everything they call, once, and `extern template` keeps other translation units from doing it
+// again (src/programs/programs/solvers.hpp).
+
+// Defaulted here rather than in the class, so that they are not inline either.
+template <VehicleModel M>
+StructuredSolver<M>::StructuredSolver(const StructuredSolver&) = default;
+template <VehicleModel M>
+StructuredSolver<M>::StructuredSolver(StructuredSolver&&) noexcept = default;
+template <VehicleModel M>
+StructuredSolver<M>& StructuredSolver<M>::operator=(const StructuredSolver&) = default;
+template <VehicleModel M>
+StructuredSolver<M>& StructuredSolver<M>::operator=(StructuredSolver&&) noexcept = default;
+template <VehicleModel M>
+StructuredSolver<M>::~StructuredSolver() = default;
+
+template <VehicleModel M>
+StructuredSolver<M>::StructuredSolver(MpcProblem<M> problem, Settings settings)
+    : Step(problem.settings()), problem_(std::move(problem)), settings_(settings) {
+  settings_.validate();
+  const int n = problem_.horizon();
+  result_.x.resize(M::nx, n + 1);
+  result_.u.resize(M::nu, n);
+}
+
+template <VehicleModel M>
+void StructuredSolver<M>::set_settings(const Settings& s) {
+  s.validate();
+  settings_ = s;
+}
+
+template <VehicleModel M>
+const SolveResult<M>& StructuredSolver<M>::solve(const MpcInstance<M>& instance,
+                                                 const InputTrajectory<M>& initial_inputs) {
+  detail::require_initial_inputs<M>(initial_inputs, horizon());
+  const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
+  return solve(instance, WarmStart::cold);
+}
+
+template <VehicleModel M>
+const SolveResult<M>& StructuredSolver<M>::solve(const MpcInstance<M>& instance, WarmStart start) {
+  instance.validate();
+  const auto t0 = Clock::now();
+  in_ = &instance;
+  result_.message.clear();
+  detail::guarded_solve(
+      result_, t0, has_solution_,
+      [&] {
+        initialise(start);
+        iterate(t0);
+      },
+      [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
+  return result_;
+}
 
 }  // namespace hlmpc

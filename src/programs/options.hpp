@@ -1,27 +1,31 @@
-// Shared by the hlmpc programs: method names, scenario selection, the progress line, CSV cells.
+// Shared by the hlmpc programs: method names, scenario, solver and decision-source selection,
+// the progress line, CSV cells.
 #pragma once
 
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "hlmpc/closed_loop/decision.hpp"
+#include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/distributed/launch.hpp"
-#include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
-#include "program_files.hpp"
+#include "hlmpc/learning/policy.hpp"
+#include "hlmpc/mpc/problem.hpp"
+#include "hlmpc/scenario/lane_change_scenario.hpp"
+#include "hlmpc/scenario/reference_scenario.hpp"
+#include "programs/files.hpp"
+#include "programs/solvers.hpp"
 #if HLMPC_HAVE_SUMO
 #include "hlmpc/sumo/sumo_scenario.hpp"
 #endif
 
 namespace programs {
-
-using Car = hlmpc::DynamicBicycle;
-using Solver = hlmpc::StructuredSolver<Car>;
 
 /// The methods of the paper's Table I.
 enum class Method { he, crl, rl, se3_crl };

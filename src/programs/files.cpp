@@ -1,7 +1,5 @@
-// Shared by the hlmpc programs: the files around the work. Output paths checked before the work
-// starts, input paths checked with a message that says what is wrong, the shipped policies, and
-// the plotting scripts run with a Python that has matplotlib.
-#pragma once
+// The file handling of the hlmpc programs (files.hpp), compiled once.
+#include "programs/files.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -10,10 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <stdexcept>
-#include <string>
-#include <vector>
 
 extern char** environ;
 
@@ -21,17 +16,13 @@ namespace programs {
 
 namespace fs = std::filesystem;
 
-/// Throws std::invalid_argument unless `dir` is a directory this process may write into.
-inline void require_writable_directory(const fs::path& dir, const std::string& option) {
+void require_writable_directory(const fs::path& dir, const std::string& option) {
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
     throw std::invalid_argument(option + " " + dir.string() + ": the directory is not writable");
   }
 }
 
-/// Prepares `path` for a file the program writes at the end of its work (`option` names it in
-/// messages): refuses a directory, creates the parent directory, checks that it is writable.
-/// Runs before the first trial or update, so a bad path costs nothing.
-inline void prepare_output_file(const std::string& path, const std::string& option) {
+void prepare_output_file(const std::string& path, const std::string& option) {
   if (path.empty()) return;
   const fs::path p(path);
   std::error_code ec;
@@ -47,9 +38,7 @@ inline void prepare_output_file(const std::string& path, const std::string& opti
   require_writable_directory(parent, option);
 }
 
-/// Prepares an output directory: refuses a file, creates the directory, checks that it is
-/// writable.
-inline void prepare_output_directory(const std::string& path, const std::string& option) {
+void prepare_output_directory(const std::string& path, const std::string& option) {
   if (path.empty()) return;
   const fs::path p(path);
   std::error_code ec;
@@ -64,8 +53,7 @@ inline void prepare_output_directory(const std::string& path, const std::string&
   require_writable_directory(p, option);
 }
 
-/// Throws std::invalid_argument unless `path` is a readable, non-empty regular file.
-inline void check_input_file(const std::string& path, const std::string& option) {
+void check_input_file(const std::string& path, const std::string& option) {
   const fs::path p(path);
   std::error_code ec;
   if (!fs::exists(p, ec)) throw std::invalid_argument(option + " " + path + " does not exist");
@@ -78,15 +66,12 @@ inline void check_input_file(const std::string& path, const std::string& option)
   }
 }
 
-/// hlmpc's data directory (the shipped policies and the plotting scripts): the override if set,
-/// else $HLMPC_DATA_DIR if set, else share/hlmpc beside the program's bin/ directory, which is
-/// where both the build tree and an installed prefix keep them.
-inline fs::path& data_directory_override() {
+fs::path& data_directory_override() {
   static fs::path where;  // set by an embedding (the Python module) that knows better
   return where;
 }
 
-inline fs::path data_directory() {
+fs::path data_directory() {
   if (!data_directory_override().empty()) return data_directory_override();
   if (const char* env = std::getenv("HLMPC_DATA_DIR"); env && *env) return fs::path(env);
   std::error_code ec;
@@ -95,8 +80,7 @@ inline fs::path data_directory() {
   return exe.parent_path().parent_path() / "share" / "hlmpc";
 }
 
-/// The shipped policy of a learned method, by its command-line name ("mpc-crl", ...).
-inline fs::path shipped_policy(const std::string& method) {
+fs::path shipped_policy(const std::string& method) {
   const fs::path p = data_directory() / "policies" / (method + ".json");
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) {
@@ -107,10 +91,10 @@ inline fs::path shipped_policy(const std::string& method) {
   return p;
 }
 
-namespace detail {
+namespace {
 // Runs argv (argv[0] looked up on PATH) and returns its exit status, -1 if it could not start.
 // Its standard output goes to our standard error: a program's standard output is its result.
-inline int run_program(const std::vector<std::string>& args, bool quiet) {
+int run_program(const std::vector<std::string>& args, bool quiet) {
   std::fflush(stdout);
   std::fflush(stderr);
   std::vector<char*> argv;
@@ -132,21 +116,16 @@ inline int run_program(const std::vector<std::string>& args, bool quiet) {
   if (::waitpid(pid, &status, 0) < 0) return -1;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
-}  // namespace detail
+}  // namespace
 
-/// A Python interpreter that has matplotlib: Debian's /usr/bin/python3 first (the `python3` on
-/// PATH may be another interpreter without Debian's packages), then `python3` on PATH. Empty if
-/// neither has it.
-inline std::string plotting_python() {
+std::string plotting_python() {
   for (const std::string candidate : {"/usr/bin/python3", "python3"}) {
-    if (detail::run_program({candidate, "-c", "import matplotlib"}, true) == 0) return candidate;
+    if (run_program({candidate, "-c", "import matplotlib"}, true) == 0) return candidate;
   }
   return {};
 }
 
-/// Runs the plotting script `script` (scripts/NAME.py in the data directory) with `args`.
-/// Returns true when it succeeded; otherwise says on stderr why (no matplotlib: what to install).
-inline bool run_plot_script(const std::string& script, const std::vector<std::string>& args) {
+bool run_plot_script(const std::string& script, const std::vector<std::string>& args) {
   const std::string python = plotting_python();
   if (python.empty()) {
     std::fprintf(stderr,
@@ -162,7 +141,7 @@ inline bool run_plot_script(const std::string& script, const std::vector<std::st
   }
   std::vector<std::string> command{python, path.string()};
   command.insert(command.end(), args.begin(), args.end());
-  if (detail::run_program(command, false) != 0) {
+  if (run_program(command, false) != 0) {
     std::fprintf(stderr, "--plot: %s %s failed\n", python.c_str(), path.c_str());
     return false;
   }

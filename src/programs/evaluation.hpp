@@ -7,8 +7,9 @@
 #include <functional>
 #include <optional>
 
-#include "program_mpi.hpp"
-#include "program_support.hpp"
+#include "hlmpc/closed_loop/evaluation.hpp"
+#include "programs/mpi_world.hpp"
+#include "programs/options.hpp"
 #if HLMPC_HAVE_MPI
 #include "hlmpc/distributed/evaluation.hpp"
 #endif

@@ -1,0 +1,54 @@
+// hlmpc-solve's solver choice (solve.hpp).
+#include "programs/solve.hpp"
+
+#include "hlmpc/solvers/nlopt_solver.hpp"
+#ifdef HLMPC_HAVE_IPOPT
+#include "hlmpc/solvers/ipopt_solver.hpp"
+#endif
+
+namespace programs {
+
+namespace {
+
+// The solver's settings with the instance's tolerance and iteration cap, where it gives them.
+template <class Settings>
+Settings with_instance_limits(Settings s, const hlmpc::io::JsonInstance<Car>& item) {
+  if (item.tolerance) s.tolerance = *item.tolerance;
+  if (item.max_iterations) s.max_iterations = *item.max_iterations;
+  return s;
+}
+
+template <class S>
+hlmpc::SolveResult<Car> solve_with(const hlmpc::MpcProblem<Car>& problem,
+                                   const hlmpc::io::JsonInstance<Car>& item,
+                                   typename S::Settings settings = {}) {
+  S solver(problem, with_instance_limits(settings, item));
+  return solver.solve(item.instance);
+}
+
+}  // namespace
+
+std::string solver_name_for(const hlmpc::io::JsonInstance<Car>& item, const std::string& override) {
+  const std::string name = !override.empty() ? override : item.solver ? *item.solver : "active-set";
+#ifndef HLMPC_HAVE_IPOPT
+  if (name == "ipopt") {
+    throw hlmpc::invalid_argument("solver = \"ipopt\": not available in this build");
+  }
+#endif
+  return name;
+}
+
+hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
+                                  const hlmpc::io::JsonInstance<Car>& item,
+                                  const std::string& solver_name) {
+  if (solver_name == "structured") return solve_with<hlmpc::StructuredSolver<Car>>(problem, item);
+  if (solver_name == "active-set") return solve_with<hlmpc::ActiveSetSolver<Car>>(problem, item);
+#ifdef HLMPC_HAVE_IPOPT
+  if (solver_name == "ipopt") return solve_with<hlmpc::IpoptSolver<Car>>(problem, item);
+#endif
+  hlmpc::NloptSolverSettings s;
+  s.algorithm = hlmpc::nlopt_algorithm_from_name(solver_name);
+  return solve_with<hlmpc::NloptSolver<Car>>(problem, item, s);
+}
+
+}  // namespace programs

@@ -1,0 +1,25 @@
+// One MPC instance solved as hlmpc-solve solves it, shared by hlmpc-solve and the Python
+// module (hlmpc.solve). Compiled once (solve.cpp), which is the only place of the programs that
+// sees NLopt's and IPOPT's solvers.
+#pragma once
+
+#include <string>
+
+#include "hlmpc/io/json_instance.hpp"
+#include "hlmpc/mpc/problem.hpp"
+#include "hlmpc/mpc/solve_result.hpp"
+#include "programs/solvers.hpp"
+
+namespace programs {
+
+/// The solver for an instance: `override` if set, else the instance's "solver", else the
+/// default (active-set). Throws hlmpc::invalid_argument for IPOPT in a build without it.
+std::string solver_name_for(const hlmpc::io::JsonInstance<Car>& item, const std::string& override);
+
+/// Solves one instance with the named solver (its tolerance and iteration cap from the
+/// instance when given).
+hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
+                                  const hlmpc::io::JsonInstance<Car>& item,
+                                  const std::string& solver_name);
+
+}  // namespace programs
