@@ -53,9 +53,7 @@ namespace hlmpc {
 /// const auto& next = solver.solve(instance_one_step_later, hlmpc::WarmStart::shifted);
 /// @endcode
 template <VehicleModel M>
-class ActiveSetSolver : private detail::ActiveSetQp<M> {
-  using Qp = detail::ActiveSetQp<M>;
-
+class ActiveSetSolver {
  public:
   using Model = M;                           ///< the vehicle model
   using Settings = ActiveSetSolverSettings;  ///< solver settings
@@ -79,11 +77,11 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   /// Replaces the settings (validated).
   void set_settings(const Settings& s);
   /// The result of the last solve.
-  const SolveResult<M>& result() const { return result_; }
+  const SolveResult<M>& result() const { return record_.result; }
   /// Riccati recursions (active-set iterations) of the last solve, over all its SQP iterations.
-  int riccati_recursions() const { return recursions_; }
+  int riccati_recursions() const { return qp_.recursions(); }
   /// Forgets the previous solution: the next warm start falls back to a cold one.
-  void reset() { has_solution_ = false; }
+  void reset() { record_.has_solution = false; }
 
   /// Solves one instance from a cold start at the given inputs, for example another solver's
   /// solution: the SQP starts there (projected into the bounds; inputs within 1e-5 of the range
@@ -98,23 +96,21 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
 
  private:
   using Clock = std::chrono::steady_clock;
-  using Qp::exact_;
-  using Qp::hessian_scale_;
-  using Qp::horizon;
-  using Qp::iy;
-  using Qp::kkt_scale_;
-  using Qp::ms;
-  using Qp::nu;
-  using Qp::nx;
-  using Qp::recursions_;
-  using Qp::solve_qp;
-  using Qp::stages_;
-  using typename Qp::Bound;
-  using typename Qp::Road;
-  using typename Qp::Stage;
-  using typename Qp::Uv;
-  using typename Qp::Xv;
-  using typename Qp::Zv;
+  static constexpr int nx = M::nx;
+  static constexpr int nu = M::nu;
+  static constexpr int iy = M::lateral_position_index;
+  using Stage = detail::ActiveSetStage<M>;
+  using Xv = typename Stage::Xv;
+  using Uv = typename Stage::Uv;
+  using Bound = detail::Bound;
+  using Road = detail::Road;
+
+  const MpcSettings<M>& ms() const { return problem_.settings(); }
+  const MpcInstance<M>& in() const { return *record_.instance; }
+  int horizon() const { return problem_.horizon(); }
+  bool solve_qp(double regularisation) {
+    return qp_.solve(ms(), stages_, {hessian_scale_, kkt_scale_, exact_}, regularisation);
+  }
 
   static StructuredSolverSettings cold_settings(const Settings& s) {
     StructuredSolverSettings c;
@@ -126,17 +122,17 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   // ---------------------------------------------------------------- start point
   void initialise(WarmStart start) {
     const int n = horizon();
-    const bool warm = has_solution_ && start != WarmStart::cold;
-    warm_started_ = warm || initial_inputs_ != nullptr;
+    const bool warm = record_.has_solution && start != WarmStart::cold;
+    warm_started_ = warm || record_.initial_inputs != nullptr;
     bool seeded = false;
     seeded_ = false;
-    if (!warm && initial_inputs_ != nullptr) {
+    if (!warm && record_.initial_inputs != nullptr) {
       // A given start is treated as a seed: the SQP starts there, its inputs on (or within 1e-5
       // of the range of) a bound fixed there.
-      for (int k = 0; k < n; ++k) stages_[k].u = initial_inputs_->col(k);
+      for (int k = 0; k < n; ++k) stages_[k].u = record_.initial_inputs->col(k);
       seeded = true;
     } else if (!warm && settings_.cold_start == Settings::ColdStart::interior_point) {
-      const SolveResult<M>& r = cold_solver_.solve(*in_);
+      const SolveResult<M>& r = cold_solver_.solve(in());
       cold_iterations_ += r.iterations;
       if (r.usable()) {
         for (int k = 0; k < n; ++k) stages_[k].u = r.u.col(k);
@@ -177,13 +173,13 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
         }
       }
     }
-    stages_[0].x = in_->x0;
+    stages_[0].x = in().x0;
     for (int k = 0; k < n; ++k) {
       stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
     }
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
-      s.tracking_weight = problem_.tracking_weight(*in_, k);
+      s.tracking_weight = problem_.tracking_weight(in(), k);
       if (warm) continue;
       constexpr double on_bound = 1e-6;  // [m]
       const double above = s.x(iy) - ms().lateral_max, below = ms().lateral_min - s.x(iy);
@@ -202,8 +198,8 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   void iterate(Clock::time_point t0) {
     const int cap = settings_.real_time_iteration ? 1 : settings_.max_iterations;
     regularisation_ = 0.0;
-    result_.status = Status::max_iterations;
-    result_.iterations = cold_iterations_;
+    record_.result.status = Status::max_iterations;
+    record_.result.iterations = cold_iterations_;
     int sqp = 0;
     bool restarted = false;
     // A warm (or given) start that stalls, or has not converged after cold_restart_after
@@ -219,28 +215,28 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
     const auto restart = [&] {
       restarted = true;
       regularisation_ = 0.0;
-      result_.status = Status::max_iterations;
-      result_.message.clear();
-      initial_inputs_ = nullptr;  // a given start is abandoned as a warm one is
+      record_.result.status = Status::max_iterations;
+      record_.result.message.clear();
+      record_.initial_inputs = nullptr;  // a given start is abandoned as a warm one is
       initialise(WarmStart::cold);
-      result_.iterations = cold_iterations_ + sqp;
+      record_.result.iterations = cold_iterations_ + sqp;
     };
     for (int since_start = 0;; ++since_start) {
       if (!linearise()) return;
       cost_derivatives();
-      kkt_ = kkt_residual();
-      if (kkt_ <= settings_.tolerance) {
-        result_.status = Status::converged;
+      record_.kkt = kkt_residual();
+      if (record_.kkt <= settings_.tolerance) {
+        record_.result.status = Status::converged;
         return;
       }
       if (sqp >= cap) {
-        result_.status = Status::max_iterations;
-        result_.message = "iteration cap reached";
+        record_.result.status = Status::max_iterations;
+        record_.result.message = "iteration cap reached";
         return;
       }
       if (std::chrono::duration<double>(Clock::now() - t0).count() >= settings_.deadline) {
-        result_.status = Status::deadline;
-        result_.message = "deadline reached";
+        record_.result.status = Status::deadline;
+        record_.result.message = "deadline reached";
         return;
       }
       if (may_restart(since_start, false)) {
@@ -255,16 +251,16 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
           continue;
         }
         // Seeded by the interior point and then failed: its solution is still a good answer.
-        if (result_.status == Status::failed && seeded_) adopt_interior_point();
+        if (record_.result.status == Status::failed && seeded_) adopt_interior_point();
         return;
       }
-      if (recursions_ >= settings_.max_recursions) {
-        result_.status = Status::max_iterations;
-        result_.message = "Riccati recursion budget reached";
+      if (qp_.recursions() >= settings_.max_recursions) {
+        record_.result.status = Status::max_iterations;
+        record_.result.message = "Riccati recursion budget reached";
         return;
       }
       ++sqp;
-      result_.iterations = cold_iterations_ + sqp;
+      record_.result.iterations = cold_iterations_ + sqp;
     }
   }
 
@@ -288,7 +284,7 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
 
   // Cost gradient and (diagonal, exact) Hessian at every stage, and the Hessian's scale.
   void cost_derivatives() {
-    detail::stage_cost_derivatives(ms(), *in_, stages_);
+    detail::stage_cost_derivatives(ms(), in(), stages_);
     hessian_scale_ = 1.0;
     for (const Stage& s : stages_) {
       hessian_scale_ = std::max({hessian_scale_, s.hxx.maxCoeff(), s.huu.maxCoeff()});
@@ -398,8 +394,8 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
   bool sqp_step() {
     // Far from a solution the costates are poor and the exact Hessian strongly indefinite:
     // Gauss-Newton until the residual falls below exact_hessian_below.
-    const bool want_exact =
-        settings_.hessian == Settings::Hessian::exact && kkt_ < settings_.exact_hessian_below;
+    const bool want_exact = settings_.hessian == Settings::Hessian::exact &&
+                            record_.kkt < settings_.exact_hessian_below;
     if (want_exact) dynamics_curvature();
     // Levenberg-Marquardt safeguard of the exact Hessian: a step without decrease is recomputed
     // with a larger regularisation; after a few, with the Gauss-Newton Hessian.
@@ -431,8 +427,8 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
         return true;
       }
       if (!exact_) {
-        result_.status = Status::max_iterations;
-        result_.message = "stalled: no decrease along the SQP step";
+        record_.result.status = Status::max_iterations;
+        record_.result.message = "stalled: no decrease along the SQP step";
         return false;
       }
       regularisation_ = std::max(1e-6 * hessian_scale_, 10.0 * regularisation_);
@@ -446,8 +442,8 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
     double value = 0;
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
-      const Uv* before = k == n ? nullptr : k == 0 ? &in_->u_prev : &stages_[k - 1].u_trial;
-      detail::add_trial_stage_cost(value, set, *in_, s, before);
+      const Uv* before = k == n ? nullptr : k == 0 ? &in().u_prev : &stages_[k - 1].u_trial;
+      detail::add_trial_stage_cost(value, set, in(), s, before);
       if (k >= 1) value += set.road_penalty * problem_.road_violation(s.x_trial(iy));
     }
     return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
@@ -466,7 +462,7 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
       return u.cwiseMax(ms().input_lower).cwiseMin(ms().input_upper);
     };
     return detail::backtracking(trial_merit(), slope, settings_.max_line_search, [&](double alpha) {
-      detail::feedback_rollout(problem_.model(), ms().dt, in_->x0, alpha, stages_, project);
+      detail::feedback_rollout(problem_.model(), ms().dt, in().x0, alpha, stages_, project);
       return trial_merit();
     });
   }
@@ -496,29 +492,31 @@ class ActiveSetSolver : private detail::ActiveSetQp<M> {
       }
     }
     stages_[n].x = r.x.col(n);
-    kkt_ = r.kkt_residual;
-    result_.status = r.status == Status::converged ? Status::converged : Status::max_iterations;
-    result_.message = "an active-set step failed (" + result_.message +
-                      "); this is the interior point's solution";
+    record_.kkt = r.kkt_residual;
+    record_.result.status =
+        r.status == Status::converged ? Status::converged : Status::max_iterations;
+    record_.result.message = "an active-set step failed (" + record_.result.message +
+                             "); this is the interior point's solution";
   }
 
   void fail(std::string why) {
-    result_.status = Status::failed;
-    result_.message = std::move(why);
+    record_.result.status = Status::failed;
+    record_.result.message = std::move(why);
   }
 
   MpcProblem<M> problem_;
   Settings settings_;
+  detail::ActiveSetQp<M> qp_;        // the QP of each SQP step
+  std::vector<Stage> stages_;        // the iterate, its active set and its step
   StructuredSolver<M> cold_solver_;  // the interior-point cold start
   int cold_iterations_ = 0;          // the interior point's, in this solve
   bool warm_started_ = false;        // from a previous solution or given inputs: may restart cold
   bool seeded_ = false;              // this solve started from the interior point's solution
-  SolveResult<M> result_;
-  const MpcInstance<M>* in_ = nullptr;
-  const InputTrajectory<M>* initial_inputs_ = nullptr;  // of a cold solve, when given
-  double kkt_ = NAN;
+  detail::SolveRecord<M> record_;    // the result, the instance, the given start, the residual
   double regularisation_ = 0.0;
-  bool has_solution_ = false;
+  double kkt_scale_ = 1.0;      // of the dual tolerance: the multipliers' typical size
+  double hessian_scale_ = 1.0;  // the largest cost Hessian entry
+  bool exact_ = false;          // the current step uses the exact Hessian
 };
 
 // Out of the class, so not inline: compiled once by an explicit instantiation (see
@@ -538,48 +536,36 @@ ActiveSetSolver<M>::~ActiveSetSolver() = default;
 
 template <VehicleModel M>
 ActiveSetSolver<M>::ActiveSetSolver(MpcProblem<M> problem, Settings settings)
-    : Qp((settings.validate(), problem.settings()), settings.max_qp_iterations,
-         settings.road_stiffness),
-      problem_(std::move(problem)),
-      settings_(settings),
-      cold_solver_(problem_, cold_settings(settings)) {
-  const int n = problem_.horizon();
-  result_.x.resize(M::nx, n + 1);
-  result_.u.resize(M::nu, n);
-}
+    : problem_(std::move(problem)),
+      settings_((settings.validate(), settings)),
+      qp_(settings.max_qp_iterations, settings.road_stiffness),
+      stages_(problem_.horizon() + 1),
+      cold_solver_(problem_, cold_settings(settings)),
+      record_(problem_.horizon()) {}
 
 template <VehicleModel M>
 void ActiveSetSolver<M>::set_settings(const Settings& s) {
   s.validate();
   settings_ = s;
-  Qp::set_qp_options(s.max_qp_iterations, s.road_stiffness);
+  qp_.set_options(s.max_qp_iterations, s.road_stiffness);
   cold_solver_.set_settings(cold_settings(s));
 }
 
 template <VehicleModel M>
 const SolveResult<M>& ActiveSetSolver<M>::solve(const MpcInstance<M>& instance,
                                                 const InputTrajectory<M>& initial_inputs) {
-  detail::require_initial_inputs<M>(initial_inputs, horizon());
-  const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
-  return solve(instance, WarmStart::cold);
+  return record_.from_inputs(
+      initial_inputs, horizon(), [&]() -> auto& { return solve(instance, WarmStart::cold); });
 }
 
 template <VehicleModel M>
 const SolveResult<M>& ActiveSetSolver<M>::solve(const MpcInstance<M>& instance, WarmStart start) {
-  instance.validate();
-  const auto t0 = Clock::now();
-  in_ = &instance;
-  result_.message.clear();
-  recursions_ = 0;
-  cold_iterations_ = 0;
-  detail::guarded_solve(
-      result_, t0, has_solution_,
-      [&] {
-        initialise(start);
-        iterate(t0);
-      },
-      [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
-  return result_;
+  return record_.run(problem_, instance, stages_, [&](Clock::time_point t0) {
+    qp_.reset_recursions();
+    cold_iterations_ = 0;
+    initialise(start);
+    iterate(t0);
+  });
 }
 
 }  // namespace hlmpc

@@ -44,9 +44,7 @@ namespace hlmpc {
 /// const auto& next = solver.solve(instance_one_step_later, hlmpc::WarmStart::shifted);
 /// @endcode
 template <VehicleModel M>
-class StructuredSolver : private detail::InteriorPointStep<M> {
-  using Step = detail::InteriorPointStep<M>;
-
+class StructuredSolver {
  public:
   using Model = M;                            ///< the vehicle model
   using Settings = StructuredSolverSettings;  ///< solver settings
@@ -70,9 +68,9 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   /// Replaces the settings (validated).
   void set_settings(const Settings& s);
   /// The result of the last solve.
-  const SolveResult<M>& result() const { return result_; }
+  const SolveResult<M>& result() const { return record_.result; }
   /// Forgets the previous solution: the next warm start falls back to a cold one.
-  void reset() { has_solution_ = false; }
+  void reset() { record_.has_solution = false; }
 
   /// Solves one instance from a cold start at the given inputs (projected into their bounds),
   /// for example another controller's plan; throws hlmpc::invalid_argument on a non-finite entry
@@ -86,29 +84,25 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
 
  private:
   using Clock = std::chrono::steady_clock;
-  using Step::apply;
-  using Step::assemble;
-  using Step::forward;
-  using Step::horizon;
-  using Step::iy;
-  using Step::mean_complementarity;
-  using Step::ms;
-  using Step::nu;
-  using Step::nx;
-  using Step::soft_distances;
-  using Step::stages_;
-  using Step::step_is_finite;
-  using Step::step_limits;
-  using typename Step::Soft;
-  using typename Step::Stage;
-  using typename Step::Uv;
-  using typename Step::Xv;
+  static constexpr int nx = M::nx;
+  static constexpr int nu = M::nu;
+  static constexpr int iy = M::lateral_position_index;
+  using Stage = detail::InteriorPointStage<M>;
+  using Xv = typename Stage::Xv;
+  using Uv = typename Stage::Uv;
+  using Soft = typename Stage::Soft;
+
+  const MpcSettings<M>& ms() const { return problem_.settings(); }
+  const MpcInstance<M>& in() const { return *record_.instance; }
+  int horizon() const { return problem_.horizon(); }
+  // The step algebra on this solver's stages.
+  detail::InteriorPointStep<M> step() { return {ms(), stages_}; }
 
   // ---------------------------------------------------------------- start point
   void initialise(WarmStart start) {
     const int n = horizon();
-    for (int k = 0; k <= n; ++k) stages_[k].tracking_weight = problem_.tracking_weight(*in_, k);
-    const bool warm = has_solution_ && start != WarmStart::cold;
+    for (int k = 0; k <= n; ++k) stages_[k].tracking_weight = problem_.tracking_weight(in(), k);
+    const bool warm = record_.has_solution && start != WarmStart::cold;
     if (warm && start == WarmStart::shifted) {
       for (int k = 0; k < n; ++k) {
         Stage& s = stages_[k];
@@ -130,15 +124,15 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
     for (int k = 0; k < n; ++k) {
       Uv& u = stages_[k].u;
       if (!warm) {
-        if (initial_inputs_ != nullptr) {
-          u = initial_inputs_->col(k);
+        if (record_.initial_inputs != nullptr) {
+          u = record_.initial_inputs->col(k);
         } else {
           u.setZero();
         }
       }
       u = u.cwiseMax(ms().input_lower + margin).cwiseMin(ms().input_upper - margin);
     }
-    stages_[0].x = in_->x0;
+    stages_[0].x = in().x0;
     for (int k = 0; k < n; ++k) {
       stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
     }
@@ -170,7 +164,7 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
           s.s_hi = std::max(0.0, py - ms().lateral_max) + 0.1;
           s.s_lo = std::max(0.0, ms().lateral_min - py) + 0.1;
         }
-        soft_distances(s.x(iy), s.s_hi, s.s_lo, s.e);
+        detail::soft_distances(ms(), s.x(iy), s.s_hi, s.s_lo, s.e);
         for (int i = 0; i < 4; ++i) {
           s.eta(i) = warm ? std::max(s.eta(i), mu0 / s.e(i)) : mu0 / s.e(i);
         }
@@ -206,27 +200,27 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   void iterate(Clock::time_point t0) {
     const int cap = settings_.real_time_iteration ? 1 : settings_.max_iterations;
     regularisation_ = 0.0;
-    result_.iterations = 0;
-    result_.status = Status::max_iterations;
+    record_.result.iterations = 0;
+    record_.result.status = Status::max_iterations;
     for (int it = 0;; ++it) {
       if (!linearise()) return;
-      kkt_ = kkt_residual();
-      if (kkt_ <= settings_.tolerance) {
-        result_.status = Status::converged;
+      record_.kkt = kkt_residual();
+      if (record_.kkt <= settings_.tolerance) {
+        record_.result.status = Status::converged;
         return;
       }
       if (it >= cap) {
-        result_.status = Status::max_iterations;
-        result_.message = "iteration cap reached";
+        record_.result.status = Status::max_iterations;
+        record_.result.message = "iteration cap reached";
         return;
       }
       if (std::chrono::duration<double>(Clock::now() - t0).count() >= settings_.deadline) {
-        result_.status = Status::deadline;
-        result_.message = "deadline reached";
+        record_.result.status = Status::deadline;
+        record_.result.message = "deadline reached";
         return;
       }
       if (!newton_step()) return;
-      result_.iterations = it + 1;
+      record_.result.iterations = it + 1;
     }
   }
 
@@ -247,7 +241,7 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   }
 
   // Cost gradient and Hessian (Gauss-Newton: the cost's own, exact) at every stage.
-  void cost_derivatives() { detail::stage_cost_derivatives(ms(), *in_, stages_); }
+  void cost_derivatives() { detail::stage_cost_derivatives(ms(), in(), stages_); }
 
   // First-order residual at the current iterate with the current duals (IPOPT's scaling).
   double kkt_residual() {
@@ -305,11 +299,11 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
 
   // One Mehrotra predictor-corrector Newton step with a merit line search.
   bool newton_step() {
-    const double mu = mean_complementarity(0, 0);
+    const double mu = step().mean_complementarity(0, 0);
     // Far from a solution the costates are poor and the exact Hessian strongly indefinite:
     // Gauss-Newton until the residual falls below exact_hessian_below.
-    const bool want_exact =
-        settings_.hessian == Settings::Hessian::exact && kkt_ < settings_.exact_hessian_below;
+    const bool want_exact = settings_.hessian == Settings::Hessian::exact &&
+                            record_.kkt < settings_.exact_hessian_below;
     if (want_exact) dynamics_curvature();
     // Levenberg-Marquardt safeguard of the exact Hessian: a step without progress is recomputed
     // with a larger regularisation; after a few, with the Gauss-Newton Hessian.
@@ -326,7 +320,7 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
       const double alpha = try_step(mu, alpha_dual, corrector);
       if (alpha < 0) return false;
       if (alpha > 0 || attempt > exact_attempts) {
-        apply(alpha_dual);
+        step().apply(alpha_dual);
         if (exact_ && alpha == 1.0) regularisation_ *= 0.1;
         if (regularisation_ < 1e-9 * hessian_scale()) regularisation_ = 0.0;
         return true;
@@ -346,7 +340,7 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
     const auto zero_u = [](int, int) { return Uv::Zero().eval(); };
     const auto zero_s = [](int) { return Soft::Zero().eval(); };
     cost_derivatives();
-    assemble(zero_u, zero_s, true);
+    step().assemble(zero_u, zero_s, true);
     // Regularise until the input Hessians are positive definite: the exact Hessian may be
     // indefinite, and round-off in the Riccati recursion can make even Gauss-Newton's lose it
     // when barrier terms are huge.
@@ -363,17 +357,17 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
       }
     }
     if (exact_) regularisation_ = reg;
-    forward(zero_u, zero_s);
-    if (!step_is_finite()) {
+    step().forward(zero_u, zero_s);
+    if (!step().step_is_finite()) {
       fail("the predictor step is not finite (ill-conditioned or non-finite problem data)");
       return -1.0;
     }
     double ap = 1, ad = 1;
-    step_limits(1.0, ap, ad);
-    const double mu_aff = mean_complementarity(ap, ad);
+    step().step_limits(1.0, ap, ad);
+    const double mu_aff = step().mean_complementarity(ap, ad);
     const double sigma = std::clamp(std::pow(mu_aff / mu, 3.0), 0.0, 1.0);
     // Mehrotra's centring, kept from collapsing while the stationarity residual is still large.
-    const double target = std::max({sigma * mu, 1e-2 * mu * (kkt_ > 1.0 ? 1.0 : 0.0),
+    const double target = std::max({sigma * mu, 1e-2 * mu * (record_.kkt > 1.0 ? 1.0 : 0.0),
                                     std::min(mu, 1e-3 * stationarity_ * kkt_scale_)});
     for (int k = 0; k <= n; ++k) {
       Stage& s = stages_[k];
@@ -398,16 +392,16 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
       const Stage& s = stages_[k];
       return (Soft::Constant(target) - second_order * s.aff_de.cwiseProduct(s.aff_deta)).eval();
     };
-    assemble(tau_u, tau_s, false);
+    step().assemble(tau_u, tau_s, false);
     riccati(false, reg);  // the same factorisation: the regularisation must match
-    forward(tau_u, tau_s);
-    if (!step_is_finite()) {
+    step().forward(tau_u, tau_s);
+    if (!step().step_is_finite()) {
       fail("the Newton step is not finite (ill-conditioned or non-finite problem data)");
       return -1.0;
     }
     // Towards convergence the steps may go closer to the bounds, but never onto them.
     const double fraction = std::clamp(1.0 - mu, settings_.fraction_to_boundary, 1.0 - 1e-8);
-    step_limits(fraction, ap, ad);
+    step().step_limits(fraction, ap, ad);
     alpha_dual = ad;
     // The forward pass projects inputs and slacks into the fraction-to-boundary region itself, so
     // the primal step is not cut to the linear step limit (a projected search, as in box-DDP).
@@ -427,8 +421,8 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
     double value = 0;
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
-      const Uv* before = k == n ? nullptr : k == 0 ? &in_->u_prev : &stages_[k - 1].u_trial;
-      detail::add_trial_stage_cost(value, set, *in_, s, before);
+      const Uv* before = k == n ? nullptr : k == 0 ? &in().u_prev : &stages_[k - 1].u_trial;
+      detail::add_trial_stage_cost(value, set, in(), s, before);
       if (k < n) {
         // One logarithm of the product of the distances (each in (0, range]) instead of 2 nu.
         const double product =
@@ -437,7 +431,7 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
       }
       if (k >= 1) {
         Soft e;
-        soft_distances(s.x_trial(iy), s.s_hi_trial, s.s_lo_trial, e);
+        detail::soft_distances(ms(), s.x_trial(iy), s.s_hi_trial, s.s_lo_trial, e);
         value += set.road_penalty * (s.s_hi_trial + s.s_lo_trial) - mu * std::log(e.prod());
       }
     }
@@ -449,7 +443,7 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   void trial_rollout(double alpha, double fraction) {
     const int n = horizon();
     const double keep = 1.0 - fraction;
-    detail::feedback_rollout(problem_.model(), ms().dt, in_->x0, alpha, stages_,
+    detail::feedback_rollout(problem_.model(), ms().dt, in().x0, alpha, stages_,
                              [&](int k, const Uv& u) -> Uv {
                                const Stage& s = stages_[k];
                                return u.cwiseMax(ms().input_lower + keep * s.d_lo)
@@ -508,21 +502,18 @@ class StructuredSolver : private detail::InteriorPointStep<M> {
   }
 
   void fail(std::string why) {
-    result_.status = Status::failed;
-    result_.message = std::move(why);
+    record_.result.status = Status::failed;
+    record_.result.message = std::move(why);
   }
 
   MpcProblem<M> problem_;
   Settings settings_;
-  SolveResult<M> result_;
-  const MpcInstance<M>* in_ = nullptr;
-  const InputTrajectory<M>* initial_inputs_ = nullptr;  // of a cold solve, when given
-  double kkt_ = NAN;
+  std::vector<Stage> stages_;      // the primal-dual iterate and its step
+  detail::SolveRecord<M> record_;  // the result, the instance, the given start, the residual
   double regularisation_ = 0.0;
   double kkt_scale_ = 1.0;
   double stationarity_ = 0.0;
   bool exact_ = false;
-  bool has_solution_ = false;
 };
 
 // The entry points are defined out of the class, so that they are not inline: an explicit
@@ -544,11 +535,11 @@ StructuredSolver<M>::~StructuredSolver() = default;
 
 template <VehicleModel M>
 StructuredSolver<M>::StructuredSolver(MpcProblem<M> problem, Settings settings)
-    : Step(problem.settings()), problem_(std::move(problem)), settings_(settings) {
+    : problem_(std::move(problem)),
+      settings_(settings),
+      stages_(problem_.horizon() + 1),
+      record_(problem_.horizon()) {
   settings_.validate();
-  const int n = problem_.horizon();
-  result_.x.resize(M::nx, n + 1);
-  result_.u.resize(M::nu, n);
 }
 
 template <VehicleModel M>
@@ -560,25 +551,16 @@ void StructuredSolver<M>::set_settings(const Settings& s) {
 template <VehicleModel M>
 const SolveResult<M>& StructuredSolver<M>::solve(const MpcInstance<M>& instance,
                                                  const InputTrajectory<M>& initial_inputs) {
-  detail::require_initial_inputs<M>(initial_inputs, horizon());
-  const detail::ScopedPointer<InputTrajectory<M>> start(initial_inputs_, initial_inputs);
-  return solve(instance, WarmStart::cold);
+  return record_.from_inputs(
+      initial_inputs, horizon(), [&]() -> auto& { return solve(instance, WarmStart::cold); });
 }
 
 template <VehicleModel M>
 const SolveResult<M>& StructuredSolver<M>::solve(const MpcInstance<M>& instance, WarmStart start) {
-  instance.validate();
-  const auto t0 = Clock::now();
-  in_ = &instance;
-  result_.message.clear();
-  detail::guarded_solve(
-      result_, t0, has_solution_,
-      [&] {
-        initialise(start);
-        iterate(t0);
-      },
-      [&] { has_solution_ = detail::finish_result(problem_, *in_, stages_, kkt_, t0, result_); });
-  return result_;
+  return record_.run(problem_, instance, stages_, [&](Clock::time_point t0) {
+    initialise(start);
+    iterate(t0);
+  });
 }
 
 }  // namespace hlmpc

@@ -14,63 +14,71 @@
 
 namespace hlmpc::detail {
 
-/// Stages and step algebra of the interior point; the structured solver derives from it and runs
-/// the iterations around it (start, linearisation, predictor-corrector, line search, result).
+// A stage of the structured solver: its primal and dual iterate, cost terms, step and trial
+// point.
 template <VehicleModel M>
-class InteriorPointStep {
- protected:
-  static constexpr int nx = M::nx;
-  static constexpr int nu = M::nu;
-  static constexpr int na = nx + nu;  // augmented state [x_k; u_{k-1}]
-  static constexpr int iy = M::lateral_position_index;
-  using Xv = Eigen::Matrix<double, nx, 1>;
-  using Uv = Eigen::Matrix<double, nu, 1>;
-  using Zv = Eigen::Matrix<double, na, 1>;
+struct InteriorPointStage : RiccatiStage<M> {
+  using Xv = Eigen::Matrix<double, M::nx, 1>;
+  using Uv = Eigen::Matrix<double, M::nu, 1>;
   using Soft = Eigen::Matrix<double, 4, 1>;  // e1 = s_hi - (p_y - max), e2 = s_hi,
                                              // e3 = s_lo - (min - p_y), e4 = s_lo
 
-  struct Stage : detail::RiccatiStage<M> {
-    // Primal iterate: x_k (k = 0..N), u_k (k < N), road slacks (k >= 1).
-    Xv x = Xv::Zero();
-    Uv u = Uv::Zero();
-    double s_hi = 0, s_lo = 0;
-    // Dual iterate of the inequalities, and their distances to the bounds.
-    Uv lam_lo = Uv::Zero(), lam_hi = Uv::Zero();
-    Soft eta = Soft::Zero();
-    Uv d_lo = Uv::Ones(), d_hi = Uv::Ones();
-    Soft e = Soft::Ones();
-    // Cost gradient (cost only, for the merit slope) and diagonal state Hessian; the QP's, with
-    // the barrier terms and the eliminated soft terms, are qx, qu, qv and hx, huu (base).
-    Xv gx_cost = Xv::Zero();
-    Uv gv_cost = Uv::Zero(), gu_cost = Uv::Zero();
-    Xv hxx = Xv::Zero();
-    double gs_hi = 0, gs_lo = 0;  // slack gradients for the slack recovery
-    // Step.
-    Xv dx = Xv::Zero();
-    Uv du = Uv::Zero();
-    double ds_hi = 0, ds_lo = 0;
-    Uv dlam_lo = Uv::Zero(), dlam_hi = Uv::Zero();
-    Soft deta = Soft::Zero();
-    Uv dd_lo = Uv::Zero(), dd_hi = Uv::Zero();
-    Soft de = Soft::Zero();
-    // Predictor step kept for the corrector.
-    Uv aff_dlam_lo = Uv::Zero(), aff_dlam_hi = Uv::Zero(), aff_dd_lo = Uv::Zero(),
-       aff_dd_hi = Uv::Zero();
-    Soft aff_deta = Soft::Zero(), aff_de = Soft::Zero();
-    // Diagonal of the tracking weight at this stage, for the current instance.
-    Xv tracking_weight = Xv::Zero();
-    // Trial point of the line search.
-    Xv x_trial = Xv::Zero();
-    Uv u_trial = Uv::Zero();
-    double s_hi_trial = 0, s_lo_trial = 0;
-  };
+  // Primal iterate: x_k (k = 0..N), u_k (k < N), road slacks (k >= 1).
+  Xv x = Xv::Zero();
+  Uv u = Uv::Zero();
+  double s_hi = 0, s_lo = 0;
+  // Dual iterate of the inequalities, and their distances to the bounds.
+  Uv lam_lo = Uv::Zero(), lam_hi = Uv::Zero();
+  Soft eta = Soft::Zero();
+  Uv d_lo = Uv::Ones(), d_hi = Uv::Ones();
+  Soft e = Soft::Ones();
+  // Cost gradient (cost only, for the merit slope) and diagonal state Hessian; the QP's, with
+  // the barrier terms and the eliminated soft terms, are qx, qu, qv and hx, huu (base).
+  Xv gx_cost = Xv::Zero();
+  Uv gv_cost = Uv::Zero(), gu_cost = Uv::Zero();
+  Xv hxx = Xv::Zero();
+  double gs_hi = 0, gs_lo = 0;  // slack gradients for the slack recovery
+  // Step.
+  Xv dx = Xv::Zero();
+  Uv du = Uv::Zero();
+  double ds_hi = 0, ds_lo = 0;
+  Uv dlam_lo = Uv::Zero(), dlam_hi = Uv::Zero();
+  Soft deta = Soft::Zero();
+  Uv dd_lo = Uv::Zero(), dd_hi = Uv::Zero();
+  Soft de = Soft::Zero();
+  // Predictor step kept for the corrector.
+  Uv aff_dlam_lo = Uv::Zero(), aff_dlam_hi = Uv::Zero(), aff_dd_lo = Uv::Zero(),
+     aff_dd_hi = Uv::Zero();
+  Soft aff_deta = Soft::Zero(), aff_de = Soft::Zero();
+  // Diagonal of the tracking weight at this stage, for the current instance.
+  Xv tracking_weight = Xv::Zero();
+  // Trial point of the line search.
+  Xv x_trial = Xv::Zero();
+  Uv u_trial = Uv::Zero();
+  double s_hi_trial = 0, s_lo_trial = 0;
+};
 
-  void soft_distances(double py, double s_hi, double s_lo, Soft& e) const {
-    e(0) = s_hi - (py - ms().lateral_max);
-    e(1) = s_hi;
-    e(2) = s_lo - (ms().lateral_min - py);
-    e(3) = s_lo;
-  }
+// The road bounds' four distances of a stage at lateral position py with slacks s_hi, s_lo.
+template <VehicleModel M>
+void soft_distances(const MpcSettings<M>& mpc, double py, double s_hi, double s_lo,
+                    typename InteriorPointStage<M>::Soft& e) {
+  e(0) = s_hi - (py - mpc.lateral_max);
+  e(1) = s_hi;
+  e(2) = s_lo - (mpc.lateral_min - py);
+  e(3) = s_lo;
+}
+
+/// The interior point's step algebra on the structured solver's stages, which the solver hands
+/// it with the settings: a view, made for each use; the solver runs the iterations around it
+/// (start, linearisation, predictor-corrector, line search, result).
+template <VehicleModel M>
+class InteriorPointStep {
+ public:
+  using Stage = InteriorPointStage<M>;  ///< the stages it works on
+  using Soft = typename Stage::Soft;    ///< the road bounds' four distances
+
+  InteriorPointStep(const MpcSettings<M>& mpc, std::vector<Stage>& stages)
+      : mpc_(mpc), stages_(stages) {}
 
   // Builds the barrier-modified gradient for complementarity targets tau (predictor: tau = 0).
   // Hessians (with sigma = lambda / d) are built when `with_hessian`.
@@ -233,19 +241,26 @@ class InteriorPointStep {
       if (k >= 1) {
         s.s_hi = s.s_hi_trial;
         s.s_lo = s.s_lo_trial;
-        soft_distances(s.x(iy), s.s_hi, s.s_lo, s.e);
+        soft_distances(ms(), s.x(iy), s.s_hi, s.s_lo, s.e);
         s.eta += alpha_dual * s.deta;
       }
     }
   }
 
-  explicit InteriorPointStep(const MpcSettings<M>& mpc) : mpc_(mpc), stages_(mpc.horizon + 1) {}
+ private:
+  static constexpr int nx = M::nx;
+  static constexpr int nu = M::nu;
+  static constexpr int na = nx + nu;  // augmented state [x_k; u_{k-1}]
+  static constexpr int iy = M::lateral_position_index;
+  using Xv = typename Stage::Xv;
+  using Uv = typename Stage::Uv;
+  using Zv = Eigen::Matrix<double, na, 1>;
 
   const MpcSettings<M>& ms() const { return mpc_; }
   int horizon() const { return mpc_.horizon; }
 
-  MpcSettings<M> mpc_;
-  std::vector<Stage> stages_;
+  const MpcSettings<M>& mpc_;
+  std::vector<Stage>& stages_;
 };
 
 }  // namespace hlmpc::detail

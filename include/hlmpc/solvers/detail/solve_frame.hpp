@@ -97,4 +97,47 @@ bool finish_result(const MpcProblem<M>& problem, const MpcInstance<M>& in, const
   return result.status != Status::failed;
 }
 
+// What a Riccati-based solver keeps of its current solve besides its stages (the result it
+// returns, the instance and the given start it works on, its residual, whether its solution may
+// warm-start the next solve), and the solve around the solver's own start and iterations: one
+// piece for both solvers.
+template <class M>
+struct SolveRecord {
+  explicit SolveRecord(int horizon) {
+    result.x.resize(M::nx, horizon + 1);
+    result.u.resize(M::nu, horizon);
+  }
+
+  SolveResult<M> result;
+  const MpcInstance<M>* instance = nullptr;
+  const InputTrajectory<M>* initial_inputs = nullptr;  // of a cold solve, when given
+  double kkt = NAN;
+  bool has_solution = false;
+
+  // Solves `in`: `iterate(t0)` runs the solver's start and iterations on `stages`, whose inputs
+  // then become the result (guarded_solve, finish_result).
+  template <class Stages, class Iterate>
+  const SolveResult<M>& run(const MpcProblem<M>& problem, const MpcInstance<M>& in,
+                            const Stages& stages, Iterate&& iterate) {
+    in.validate();
+    const auto t0 = std::chrono::steady_clock::now();
+    instance = &in;
+    result.message.clear();
+    guarded_solve(
+        result, t0, has_solution, [&] { iterate(t0); },
+        [&] { has_solution = finish_result(problem, in, stages, kkt, t0, result); });
+    return result;
+  }
+
+  // A cold solve from the inputs `u` (checked against the horizon): `solve_cold()`, with `u` as
+  // initial_inputs for its duration.
+  template <class SolveCold>
+  const SolveResult<M>& from_inputs(const InputTrajectory<M>& u, int horizon,
+                                    SolveCold&& solve_cold) {
+    require_initial_inputs<M>(u, horizon);
+    const ScopedPointer<InputTrajectory<M>> start(initial_inputs, u);
+    return solve_cold();
+  }
+};
+
 }  // namespace hlmpc::detail
