@@ -12,6 +12,7 @@
 #include "hlmpc/closed_loop/controller.hpp"
 #include "hlmpc/closed_loop/evaluation.hpp"  // trial_seed: the scenarios of hlmpc-eval
 #include "hlmpc/io/atomic_file.hpp"
+#include "programs/command_line.hpp"
 #include "programs/options.hpp"
 
 namespace {

@@ -9,7 +9,12 @@
 #include <sstream>
 
 #include "hlmpc/io/atomic_file.hpp"
+#include "programs/command_line.hpp"
 #include "programs/evaluation.hpp"
+#include "programs/mpi_world.hpp"
+#if HLMPC_HAVE_MPI
+#include "hlmpc/distributed/evaluation.hpp"
+#endif
 
 namespace {
 
@@ -105,14 +110,23 @@ int main(int argc, char** argv) {
   std::unique_ptr<World> world;
   try {
     world = start_world(argc, argv);
-    o.request.world = world.get();
+    if (world) {  // this rank runs its block of the trials; rank 0 gathers them
+      o.request.rank = world->rank();
+      o.request.ranks = world->size();
+    }
     const bool root = !world || world->root();
     prepare_output_file(o.json_path, "--json");
     prepare_output_directory(o.csv_dir, "--csv");
     prepare_output_directory(o.plot_dir, "--plot");
     ProgressLine progress(world && world->size() > 1 ? "rank 0's trials" : "trials", "trials");
     if (root) o.request.progress = [&](int done, int total) { progress.update(done, total); };
-    const hlmpc::Evaluation ev = run_evaluation(o.request);
+    const auto t0 = std::chrono::steady_clock::now();
+    hlmpc::Evaluation ev = run_evaluation(o.request);
+#if HLMPC_HAVE_MPI
+    if (world && world->size() > 1) {
+      ev = hlmpc::distributed::gather_evaluation(*world, std::move(ev), t0);
+    }
+#endif
     if (!root) return 0;  // rank 0 reports and writes
     print_table(o, ev);
     const std::string summary = evaluation_summary(o.request, ev).dump(2) + "\n";

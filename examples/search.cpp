@@ -9,6 +9,7 @@
 
 #include "hlmpc/io/atomic_file.hpp"
 #include "hlmpc/learning/decision_search.hpp"
+#include "programs/command_line.hpp"
 #include "programs/options.hpp"
 
 namespace {

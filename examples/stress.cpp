@@ -3,6 +3,7 @@
 // every result carries a status, that usable results are finite, and that every applied input
 // is finite and within the bounds. Prints the counts (and writes them with --json); exit 1 if a
 // check failed.
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <atomic>

@@ -16,6 +16,7 @@
 #include "hlmpc/learning/curriculum.hpp"
 #include "hlmpc/learning/presets.hpp"
 #include "hlmpc/learning/trainer.hpp"
+#include "programs/command_line.hpp"
 #include "programs/mpi_world.hpp"
 #include "programs/options.hpp"
 #if HLMPC_HAVE_MPI

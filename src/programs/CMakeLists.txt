@@ -2,18 +2,33 @@
 # share, compiled once. Users of hlmpc never need it: hlmpc::hlmpc stays header-only.
 find_package(nlohmann_json 3 REQUIRED)
 
+find_package(CLI11 REQUIRED)
+
 # hlmpc_programs: the one instantiation of each real-time solver for the programs' car
-# (solvers.cpp) and the programs' file handling (files.cpp).
-add_library(hlmpc_programs STATIC files.cpp solvers.cpp)
+# (solvers.cpp); the evaluation of hlmpc-eval and hlmpc.evaluate, one translation unit per
+# (scenario, solver) pair (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp);
+# the common command-line flags (command_line.cpp); the files around the work (files.cpp).
+set(evaluation_pairs evaluation_paper_active_set.cpp evaluation_paper_structured.cpp
+                     evaluation_reference_active_set.cpp evaluation_reference_structured.cpp)
+if(HLMPC_HAVE_SUMO)
+  list(APPEND evaluation_pairs evaluation_sumo_active_set.cpp evaluation_sumo_structured.cpp)
+endif()
+add_library(hlmpc_programs STATIC solvers.cpp evaluation.cpp ${evaluation_pairs}
+                                  command_line.cpp files.cpp)
 target_include_directories(hlmpc_programs PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(hlmpc_programs PUBLIC hlmpc::hlmpc PRIVATE hlmpc_warnings)
+target_link_libraries(hlmpc_programs PUBLIC hlmpc::hlmpc nlohmann_json::nlohmann_json CLI11::CLI11
+                                     PRIVATE hlmpc_warnings)
+# The SUMO pairs: SUMO's headers and HLMPC_HAVE_SUMO for the library's own files only (the
+# Python module links libsumocpp through them but compiles no SUMO code).
+if(HLMPC_HAVE_SUMO)
+  target_link_libraries(hlmpc_programs PRIVATE hlmpc_sumo)
+endif()
 
 # hlmpc_programs_solve: hlmpc-solve's solver choice (solve.cpp), the only file of the programs
 # that sees NLopt's and IPOPT's solvers. Apart, because IPOPT's MUMPS brings a sequential MPI
 # stub library (libmpiseq) that must not meet the MPI of hlmpc-eval and hlmpc-train.
 add_library(hlmpc_programs_solve STATIC solve.cpp)
-target_link_libraries(hlmpc_programs_solve PUBLIC hlmpc_programs nlohmann_json::nlohmann_json
-                                           PRIVATE hlmpc_warnings)
+target_link_libraries(hlmpc_programs_solve PUBLIC hlmpc_programs PRIVATE hlmpc_warnings)
 if(HLMPC_HAVE_IPOPT)
   target_link_libraries(hlmpc_programs_solve PRIVATE hlmpc_ipopt)
 endif()

@@ -27,15 +27,6 @@ struct World {
 };
 #endif
 
-/// Whether this build can spread its work over MPI ranks.
-constexpr bool have_mpi() {
-#if HLMPC_HAVE_MPI
-  return true;
-#else
-  return false;
-#endif
-}
-
 /// The MPI world if an MPI launcher started this process (null otherwise). Throws
 /// std::invalid_argument when a launcher started several copies of a build without MPI.
 inline std::unique_ptr<World> start_world([[maybe_unused]] int& argc,

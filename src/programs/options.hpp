@@ -1,9 +1,9 @@
-// Shared by the hlmpc programs: method names, scenario, solver and decision-source selection,
-// the progress line, CSV cells.
+// Shared by the hlmpc programs and the Python module: method names, the common options, scenario,
+// solver and decision-source selection, the progress line, CSV cells. The command-line flags that
+// set the options are in command_line.hpp.
 #pragma once
 
 #include <unistd.h>
-#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -60,26 +60,6 @@ inline std::string display_name(Method m) {
   return "?";
 }
 
-/// Whether this build has the SUMO co-simulation.
-constexpr bool have_sumo() {
-#if HLMPC_HAVE_SUMO
-  return true;
-#else
-  return false;
-#endif
-}
-
-inline void add_simulator_options(CLI::App& app, std::string& sim, std::string& road) {
-  app.add_option("--sim", sim,
-                 "numeric (hlmpc's own traffic) or sumo (co-simulation with SUMO; trials run one "
-                 "at a time)")
-      ->check(CLI::IsMember({"numeric", "sumo"}))
-      ->capture_default_str();
-  app.add_option("--road", road, "with --sim sumo: straight or ring (a curved ring-road section)")
-      ->check(CLI::IsMember({"straight", "ring"}))
-      ->capture_default_str();
-}
-
 /// Options every closed-loop program takes.
 struct CommonOptions {
   Method method = Method::he;
@@ -125,66 +105,23 @@ double decision_period_for(const CommonOptions& o, const D& source) {
   }
 }
 
-/// `--decision-period`, for the programs that run closed loops with a decision source.
-inline void add_decision_period_option(CLI::App& app, CommonOptions& o) {
-  app.add_option("--decision-period", o.decision_period,
-                 "seconds between decisions of z, once (the paper: z held from t = 0), or policy "
-                 "(the period the policy was trained with; once for mpc-he)")
-      ->check([](const std::string& v) {
-        if (v == "policy") return std::string();
-        try {
-          parse_decision_period(v);
-        } catch (const std::exception& e) {
-          return std::string(e.what());
-        }
-        return std::string();
-      })
-      ->capture_default_str();
-}
-
-/// `--solver`, for the programs that run closed loops with either real-time solver.
-inline void add_solver_option(CLI::App& app, CommonOptions& o) {
-  app.add_option("--solver", o.solver,
-                 "MPC solver: active-set (the default, docs/mpc.md) or structured (interior "
-                 "point)")
-      ->check(CLI::IsMember({"structured", "active-set"}))
-      ->capture_default_str();
+/// A real-time solver S for `problem` with the options' iteration cap.
+template <class S>
+S make_solver(const CommonOptions& o, const hlmpc::MpcProblem<Car>& problem) {
+  typename S::Settings s;
+  s.max_iterations = o.max_iterations;
+  return S(problem, s);
 }
 
 /// Calls f with the solver named by the options, built for `problem` with their iteration cap.
 template <class F>
 decltype(auto) with_solver(const CommonOptions& o, const hlmpc::MpcProblem<Car>& problem, F&& f) {
   if (o.solver == "structured") {
-    hlmpc::StructuredSolverSettings s;
-    s.max_iterations = o.max_iterations;
-    hlmpc::StructuredSolver<Car> solver(problem, s);
+    auto solver = make_solver<hlmpc::StructuredSolver<Car>>(o, problem);
     return f(solver);
   }
-  hlmpc::ActiveSetSolverSettings s;
-  s.max_iterations = o.max_iterations;
-  hlmpc::ActiveSetSolver<Car> solver(problem, s);
+  auto solver = make_solver<hlmpc::ActiveSetSolver<Car>>(o, problem);
   return f(solver);
-}
-
-inline void add_common_options(CLI::App& app, CommonOptions& o) {
-  app.add_option_function<std::string>(
-         "--method", [&o](const std::string& name) { o.method = method_names().at(name); },
-         "mpc-he, mpc-crl, mpc-rl or mpc-se3-crl")
-      ->required()
-      ->check(CLI::IsMember({"mpc-he", "mpc-crl", "mpc-rl", "mpc-se3-crl"}));
-  app.add_option("--policy", o.policy,
-                 "a learned method's policy file (default: the shipped policy, "
-                 "share/hlmpc/policies/METHOD.json)");
-  app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
-      ->check(CLI::IsMember({"paper", "reference"}))
-      ->capture_default_str();
-  add_simulator_options(app, o.sim, o.road);
-  app.add_option("--curriculum", o.curriculum, "scenario setting 1, 2 or 3")
-      ->check(CLI::Range(1, 3))
-      ->capture_default_str();
-  app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
 }
 
 /// The decision layout a method's policy must have.

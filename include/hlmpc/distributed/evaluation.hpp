@@ -48,24 +48,27 @@ inline TrialRecord get_trial(ByteReader& r) {
 }
 }  // namespace detail
 
-/// `evaluate` over the world: `options.trials` trials in all, this rank running its block.
-/// Returns the whole evaluation on rank 0 and this rank's share elsewhere; `progress` reports
-/// this rank's trials. The wall time is rank 0's, from start to the last record received.
-template <Scenario Sc, Solver S, class D>
-Evaluation evaluate(const MpiContext& mpi, const typename Sc::Settings& scenario, const S& solver,
-                    const D& decisions, EvaluationOptions options) {
-  const auto t0 = std::chrono::steady_clock::now();
+/// This rank's block of an evaluation of `options.trials` trials: `options` with `first_trial`
+/// and `trials` narrowed to it.
+inline EvaluationOptions block_of_trials(const MpiContext& mpi, EvaluationOptions options) {
   const auto [begin, end] = mpi.block(static_cast<std::size_t>(std::max(options.trials, 0)));
   options.first_trial += static_cast<int>(begin);
   options.trials = static_cast<int>(end - begin);
-  Evaluation mine = hlmpc::evaluate<Sc>(scenario, solver, decisions, options);
+  return options;
+}
+
+/// Gathers every rank's block of trials, `mine` (from `block_of_trials`), on rank 0, in trial
+/// order: the whole evaluation on rank 0 (its wall time from `t0` to the last record received),
+/// `mine` elsewhere.
+inline Evaluation gather_evaluation(const MpiContext& mpi, Evaluation mine,
+                                    std::chrono::steady_clock::time_point t0) {
   ByteWriter w;
   w.put(static_cast<std::uint64_t>(mine.trials.size()));
   for (const auto& t : mine.trials) detail::put_trial(w, t);
   const std::vector<char> all = mpi.gather_to_root(w.bytes());
   if (!mpi.root()) return mine;
   Evaluation ev;
-  ev.decision_period = options.episode.decision_period;
+  ev.decision_period = mine.decision_period;
   ByteReader r(all.data(), all.size());
   for (int rank = 0; rank < mpi.size(); ++rank) {
     const auto n = r.get<std::uint64_t>();
@@ -73,6 +76,17 @@ Evaluation evaluate(const MpiContext& mpi, const typename Sc::Settings& scenario
   }
   ev.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return ev;
+}
+
+/// `evaluate` over the world: `options.trials` trials in all, this rank running its block.
+/// Returns the whole evaluation on rank 0 and this rank's share elsewhere; `progress` reports
+/// this rank's trials. The wall time is rank 0's, from start to the last record received.
+template <Scenario Sc, Solver S, class D>
+Evaluation evaluate(const MpiContext& mpi, const typename Sc::Settings& scenario, const S& solver,
+                    const D& decisions, const EvaluationOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Evaluation mine = hlmpc::evaluate<Sc>(scenario, solver, decisions, block_of_trials(mpi, options));
+  return gather_evaluation(mpi, std::move(mine), t0);
 }
 
 }  // namespace hlmpc::distributed

@@ -4,8 +4,11 @@
 /// refuse to run P unaware copies.
 #pragma once
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdlib>
 #include <string>
+#include <utility>
 
 namespace hlmpc::distributed {
 
@@ -34,6 +37,15 @@ inline bool launched_by_mpi() {
     if (const char* v = std::getenv(name); v && *v) return true;
   }
   return false;
+}
+
+/// Rank r's share of `count` items among `size` ranks: the contiguous block [begin, end), the
+/// first `count % size` ranks one item longer.
+inline std::pair<std::size_t, std::size_t> block_of(int r, int size, std::size_t count) {
+  const std::size_t p = static_cast<std::size_t>(size), q = count / p, extra = count % p;
+  const std::size_t rr = static_cast<std::size_t>(r);
+  const std::size_t begin = rr * q + std::min(rr, extra);
+  return {begin, begin + q + (rr < extra ? 1 : 0)};
 }
 
 }  // namespace hlmpc::distributed

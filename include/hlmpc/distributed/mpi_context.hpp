@@ -17,6 +17,8 @@
 #include <utility>
 #include <vector>
 
+#include "hlmpc/distributed/launch.hpp"
+
 namespace hlmpc::distributed {
 
 /// MPI's lifetime (init in the constructor, finalize in the destructor) and the world's
@@ -49,10 +51,7 @@ class MpiContext {
   }
   /// Rank r's block of `count` items.
   std::pair<std::size_t, std::size_t> block_of(int r, std::size_t count) const {
-    const std::size_t p = static_cast<std::size_t>(size_), q = count / p, extra = count % p;
-    const std::size_t rr = static_cast<std::size_t>(r);
-    const std::size_t begin = rr * q + std::min(rr, extra);
-    return {begin, begin + q + (rr < extra ? 1 : 0)};
+    return distributed::block_of(r, size_, count);
   }
 
   /// Every rank's bytes, concatenated in rank order, on every rank.
