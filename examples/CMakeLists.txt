@@ -7,7 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_executable(hlmpc-solve solve.cpp)
 target_link_libraries(hlmpc-solve PRIVATE hlmpc_programs_solve CLI11::CLI11 hlmpc_warnings)
 add_executable(hlmpc-closed-loop closed_loop.cpp)
-target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc_programs hlmpc_warnings)
+target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc_solvers hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
 # The closed-loop programs: command line (CLI11) and JSON output.

@@ -20,7 +20,7 @@ target_link_libraries(hlmpc_test_main PRIVATE doctest::doctest)
 
 add_executable(hlmpc_tests $<TARGET_OBJECTS:hlmpc_test_main> ${HLMPC_TEST_SOURCES})
 find_package(nlohmann_json 3 REQUIRED)
-target_link_libraries(hlmpc_tests PRIVATE hlmpc_programs doctest::doctest nlohmann_json::nlohmann_json
+target_link_libraries(hlmpc_tests PRIVATE hlmpc_solvers doctest::doctest nlohmann_json::nlohmann_json
                                           hlmpc_warnings)
 target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 doctest_discover_tests(hlmpc_tests)
@@ -240,7 +240,7 @@ endif()
 # The optional IPOPT back end.
 if(HLMPC_HAVE_IPOPT)
   add_executable(hlmpc_ipopt_tests $<TARGET_OBJECTS:hlmpc_test_main> solvers/ipopt.test.cpp)
-  target_link_libraries(hlmpc_ipopt_tests PRIVATE hlmpc_ipopt hlmpc_programs doctest::doctest hlmpc_warnings)
+  target_link_libraries(hlmpc_ipopt_tests PRIVATE hlmpc_ipopt hlmpc_solvers doctest::doctest hlmpc_warnings)
   target_include_directories(hlmpc_ipopt_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   doctest_discover_tests(hlmpc_ipopt_tests TEST_PREFIX "ipopt: ")
 endif()
@@ -253,7 +253,7 @@ endif()
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
   add_executable(hlmpc_parallel_tests $<TARGET_OBJECTS:hlmpc_test_main> closed_loop/closed_loop.test.cpp
                                       learning/learning.test.cpp learning/redecision.test.cpp)
-  target_link_libraries(hlmpc_parallel_tests PRIVATE hlmpc_programs doctest::doctest
+  target_link_libraries(hlmpc_parallel_tests PRIVATE hlmpc_solvers doctest::doctest
                                                      nlohmann_json::nlohmann_json hlmpc_warnings)
   target_include_directories(hlmpc_parallel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
@@ -262,7 +262,7 @@ endif()
 # sanitizer builds: the sanitizers replace operator new themselves.
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_executable(hlmpc_allocation_tests $<TARGET_OBJECTS:hlmpc_test_main> solvers/no_allocation.test.cpp)
-  target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc_programs doctest::doctest hlmpc_warnings)
+  target_link_libraries(hlmpc_allocation_tests PRIVATE hlmpc_solvers doctest::doctest hlmpc_warnings)
   target_include_directories(hlmpc_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # GCC 12 pairs the replaced operator new with the free() inside the replaced delete when it
   # inlines both, and warns of a mismatch that is not one.
@@ -275,6 +275,6 @@ endif()
 # The SUMO co-simulation, where SUMO is installed (.ci/run installs it).
 if(HLMPC_HAVE_SUMO)
   add_executable(hlmpc_sumo_tests $<TARGET_OBJECTS:hlmpc_test_main> sumo/sumo.test.cpp)
-  target_link_libraries(hlmpc_sumo_tests PRIVATE hlmpc_sumo hlmpc_programs doctest::doctest hlmpc_warnings)
+  target_link_libraries(hlmpc_sumo_tests PRIVATE hlmpc_sumo hlmpc_solvers doctest::doctest hlmpc_warnings)
   doctest_discover_tests(hlmpc_sumo_tests)
 endif()

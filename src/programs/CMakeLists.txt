@@ -1,23 +1,26 @@
 # The programs library: what the hlmpc programs, the Python module, the benchmarks and the tests
 # share, compiled once. Users of hlmpc never need it: hlmpc::hlmpc stays header-only.
 find_package(nlohmann_json 3 REQUIRED)
-
 find_package(CLI11 REQUIRED)
 
-# hlmpc_programs: the one instantiation of each real-time solver for the programs' car
-# (solvers.cpp); the evaluation of hlmpc-eval and hlmpc.evaluate, one translation unit per
-# (scenario, solver) pair (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp);
-# the common command-line flags (command_line.cpp); the files around the work (files.cpp).
+# hlmpc_solvers: the one instantiation of each real-time solver for the programs' car
+# (solvers.cpp), for the programs, the Python module, the tests and the benchmarks.
+add_library(hlmpc_solvers STATIC solvers.cpp)
+target_include_directories(hlmpc_solvers PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(hlmpc_solvers PUBLIC hlmpc::hlmpc PRIVATE hlmpc_warnings)
+
+# hlmpc_programs, for the programs and the Python module: the evaluation of hlmpc-eval and
+# hlmpc.evaluate, one translation unit per (scenario, solver) pair
+# (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp); the common command-line
+# flags (command_line.cpp); the files around the work (files.cpp).
 set(evaluation_pairs evaluation_paper_active_set.cpp evaluation_paper_structured.cpp
                      evaluation_reference_active_set.cpp evaluation_reference_structured.cpp)
 if(HLMPC_HAVE_SUMO)
   list(APPEND evaluation_pairs evaluation_sumo_active_set.cpp evaluation_sumo_structured.cpp)
 endif()
-add_library(hlmpc_programs STATIC solvers.cpp evaluation.cpp ${evaluation_pairs}
-                                  command_line.cpp files.cpp)
-target_include_directories(hlmpc_programs PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(hlmpc_programs PUBLIC hlmpc::hlmpc nlohmann_json::nlohmann_json CLI11::CLI11
-                                     PRIVATE hlmpc_warnings)
+add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_line.cpp files.cpp)
+target_link_libraries(hlmpc_programs PUBLIC hlmpc_solvers nlohmann_json::nlohmann_json
+                                            CLI11::CLI11 PRIVATE hlmpc_warnings)
 # The SUMO pairs: SUMO's headers and HLMPC_HAVE_SUMO for the library's own files only (the
 # Python module links libsumocpp through them but compiles no SUMO code).
 if(HLMPC_HAVE_SUMO)
@@ -33,6 +36,6 @@ if(HLMPC_HAVE_IPOPT)
   target_link_libraries(hlmpc_programs_solve PRIVATE hlmpc_ipopt)
 endif()
 
-# Both are linked into the Python module, a shared object.
-set_target_properties(hlmpc_programs hlmpc_programs_solve PROPERTIES
+# All three are linked into the Python module, a shared object.
+set_target_properties(hlmpc_solvers hlmpc_programs hlmpc_programs_solve PROPERTIES
                       POSITION_INDEPENDENT_CODE ON)
