@@ -3,6 +3,7 @@
 #pragma once
 
 #include "hlmpc/closed_loop/controller.hpp"
+#include "hlmpc/closed_loop/controller_pool.hpp"
 #include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/closed_loop/decision_environment.hpp"
 #include "hlmpc/closed_loop/episode.hpp"

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <vector>
 
+#include "hlmpc/closed_loop/controller_pool.hpp"
 #include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/closed_loop/statistics.hpp"
@@ -116,28 +117,21 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
   Evaluation ev;
   ev.trials.resize(options.trials);
   const int threads = worker_count(options.threads, static_cast<std::size_t>(options.trials));
-  struct Worker {
-    S solver;
-    MpcController<S> controller;
-    explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
-  };
-  std::vector<std::unique_ptr<Worker>> workers;
-  for (int t = 0; t < threads; ++t) workers.push_back(std::make_unique<Worker>(solver));
+  ControllerPool<S> pool(solver, threads);
   std::mutex progress_mutex;
   int finished = 0;
-  parallel_for(ev.trials.size(), threads, [&](int w, std::size_t i) {
-    Worker& worker = *workers[w];
+  pool.for_each(ev.trials.size(), [&](MpcController<S>& controller, std::size_t i) {
     TrialRecord& rec = ev.trials[i];
     rec.trial = options.first_trial + static_cast<int>(i);
     rec.seed = trial_seed(options.seed, rec.trial);
     Sc sc(scenario, rec.seed);
-    const MpcSettings<M>& settings = worker.solver.problem().settings();
+    const MpcSettings<M>& settings = controller.solver().problem().settings();
     auto decide = [&](const Observation& o, double t) {
       const Eigen::VectorXd z = decide_at(decisions, o, t);
       if (t == 0.0) rec.z = z;
       return decision_tracking<typename D::Layout, M>(z, settings, t);
     };
-    Episode<M> ep = run_episode(sc, worker.controller, decide, options.episode);
+    Episode<M> ep = run_episode(sc, controller, decide, options.episode);
     rec.outcome = ep.outcome;
     rec.decisions = ep.decisions;
     rec.duration = ep.duration;

@@ -17,6 +17,7 @@
 #include <numeric>
 #include <vector>
 
+#include "hlmpc/closed_loop/controller_pool.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/closed_loop/evaluation.hpp"
 #include "hlmpc/core/parallel.hpp"
@@ -140,21 +141,14 @@ std::vector<DecisionSearchResult> search_decisions(
   detail::require(trials >= 0, "trials", trials, "must be non-negative");
   settings.validate();
   options.validate();
-  struct Worker {
-    S solver;
-    MpcController<S> controller;
-    explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
-  };
-  const int used = worker_count(threads, static_cast<std::size_t>(trials));
-  std::vector<std::unique_ptr<Worker>> workers;
-  for (int t = 0; t < used; ++t) workers.push_back(std::make_unique<Worker>(solver));
+  ControllerPool<S> pool(solver, worker_count(threads, static_cast<std::size_t>(trials)));
   std::vector<DecisionSearchResult> results(trials);
   std::mutex progress_mutex;
   int finished = 0;
-  parallel_for(results.size(), used, [&](int w, std::size_t i) {
+  pool.for_each(results.size(), [&](MpcController<S>& controller, std::size_t i) {
     const std::uint64_t scenario = trial_seed(seed, static_cast<int>(i));
-    results[i] = search_decision<Layout, Sc>(settings, scenario, workers[w]->controller, map,
-                                             options, derive_seed(scenario, 0x736561726368ull));
+    results[i] = search_decision<Layout, Sc>(settings, scenario, controller, map, options,
+                                             derive_seed(scenario, 0x736561726368ull));
     if (progress) {
       std::lock_guard lock(progress_mutex);
       progress(++finished, trials);

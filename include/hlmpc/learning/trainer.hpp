@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "hlmpc/closed_loop/controller_pool.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/core/parallel.hpp"
 #include "hlmpc/core/random.hpp"
@@ -131,11 +132,9 @@ class Trainer {
   using Model = typename S::Model;  ///< the vehicle model
 
   /// A trainer whose rollouts use copies of `solver`.
-  Trainer(const S& solver, TrainerOptions options) : options_(options) {
-    options_.validate();
-    const int t = worker_count(options_.threads, 64);
-    for (int i = 0; i < t; ++i) workers_.push_back(std::make_unique<Worker>(solver));
-  }
+  Trainer(const S& solver, TrainerOptions options)
+      : options_((options.validate(), options)),
+        pool_(solver, worker_count(options_.threads, 64)) {}
 
   /// The scenario seed of scenario k of update u.
   std::uint64_t scenario_seed(long u, int k) const {
@@ -200,7 +199,7 @@ class Trainer {
     }
     std::vector<RewardContext::EpisodeSummary> summaries(tasks.size());
     const auto run = [&](std::size_t begin, std::size_t end) {
-      run_parallel(end - begin, [&](Worker& w, std::size_t j) {
+      run_parallel(end - begin, [&](MpcController<S>& w, std::size_t j) {
         const std::size_t i = begin + j;
         const Sample& s = samples[tasks[i].sample];
         summaries[i] = rollout(w, stage, s.seed, s.points[tasks[i].point], policy.layout());
@@ -264,7 +263,7 @@ class Trainer {
     const int per_sample = 1 + 2 * pairs;  // nominal, then + and - of each pair
     const std::uint64_t update_seed = derive_seed(options_.seed, static_cast<std::uint64_t>(u));
     std::vector<RedecisionRollout> results(static_cast<std::size_t>(k_count) * per_sample);
-    run_parallel(results.size(), [&](Worker& w, std::size_t i) {
+    run_parallel(results.size(), [&](MpcController<S>& w, std::size_t i) {
       const int k = static_cast<int>(i) / per_sample, p = static_cast<int>(i) % per_sample;
       const int pair = p == 0 ? 0 : (p - 1) % pairs;
       const double sign = p == 0 ? 0.0 : p <= pairs ? 1.0 : -1.0;
@@ -303,12 +302,6 @@ class Trainer {
   }
 
  private:
-  struct Worker {
-    S solver;
-    MpcController<S> controller;
-    explicit Worker(const S& prototype) : solver(prototype), controller(solver) {}
-  };
-
   // What a re-deciding rollout returns: its summary, the score (d log-density / d theta of its
   // noise, up to the 1/sigma the estimate needs: see RedecisionEstimator), the first decision.
   struct RedecisionRollout {
@@ -318,11 +311,11 @@ class Trainer {
     Observation observation = Observation::Zero();
   };
 
-  RedecisionRollout redecision_rollout(Worker& w, const TrainingStage<Sc>& stage,
+  RedecisionRollout redecision_rollout(MpcController<S>& w, const TrainingStage<Sc>& stage,
                                        std::uint64_t seed, const Policy& policy,
                                        std::uint64_t noise, double sign) {
     Sc sc(stage.scenario, seed);
-    const auto& settings = w.solver.problem().settings();
+    const auto& settings = w.solver().problem().settings();
     const bool in_parameters = options_.redecision_estimator == RedecisionEstimator::parameter;
     RedecisionRollout out;
     out.observation = observe(sc, sc.ego_start());
@@ -357,7 +350,7 @@ class Trainer {
     };
     EpisodeOptions eo = options_.episode;
     eo.decision_period = policy.schedule().period;
-    const Episode<Model> ep = run_episode(sc, w.controller, decide, eo);
+    const Episode<Model> ep = run_episode(sc, w, decide, eo);
     out.summary = {ep.outcome, ep.merged, ep.collision_speed_sq, ep.duration};
     return out;
   }
@@ -379,26 +372,25 @@ class Trainer {
     return Sc(stage.scenario, 0).lateral_bounds();
   }
 
-  RewardContext::EpisodeSummary rollout(Worker& w, const TrainingStage<Sc>& stage,
+  RewardContext::EpisodeSummary rollout(MpcController<S>& w, const TrainingStage<Sc>& stage,
                                         std::uint64_t seed, const Eigen::VectorXd& z,
                                         LayoutKind layout) {
     Sc sc(stage.scenario, seed);
-    const auto& settings = w.solver.problem().settings();
+    const auto& settings = w.solver().problem().settings();
     const TrackingTerm<Model> tracking = layout == LayoutKind::augmented
                                              ? AugmentedLayout::tracking<Model>(z, settings)
                                              : Se3Layout::tracking<Model>(z, settings);
-    const Episode<Model> ep = run_episode(sc, w.controller, tracking, options_.episode);
+    const Episode<Model> ep = run_episode(sc, w, tracking, options_.episode);
     return {ep.outcome, ep.merged, ep.collision_speed_sq, ep.duration};
   }
 
   template <class F>
   void run_parallel(std::size_t count, F&& f) {
-    const int used = static_cast<int>(std::min(workers_.size(), std::max<std::size_t>(count, 1)));
-    parallel_for(count, used, [&](int w, std::size_t i) { f(*workers_[w], i); });
+    pool_.for_each(count, f);
   }
 
   TrainerOptions options_;
-  std::vector<std::unique_ptr<Worker>> workers_;
+  ControllerPool<S> pool_;  // the rollouts' controllers, one per thread
 };
 
 }  // namespace hlmpc
