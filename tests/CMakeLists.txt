@@ -23,6 +23,10 @@ find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(hlmpc_tests PRIVATE hlmpc_solvers doctest::doctest nlohmann_json::nlohmann_json
                                           hlmpc_warnings)
 target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Every test file parses the same headers: parsed once, into a precompiled header.
+target_precompile_headers(hlmpc_tests PRIVATE <doctest/doctest.h> <nlohmann/json.hpp>
+                          "${PROJECT_SOURCE_DIR}/include/hlmpc/hlmpc.hpp"
+                          "${PROJECT_SOURCE_DIR}/src/programs/solvers.hpp")
 doctest_discover_tests(hlmpc_tests)
 
 # The example programs, run as tests.

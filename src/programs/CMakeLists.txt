@@ -21,6 +21,10 @@ endif()
 add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_line.cpp files.cpp)
 target_link_libraries(hlmpc_programs PUBLIC hlmpc_solvers nlohmann_json::nlohmann_json
                                             CLI11::CLI11 PRIVATE hlmpc_warnings)
+# Its files parse the same headers: parsed once, into a precompiled header.
+target_precompile_headers(hlmpc_programs PRIVATE <nlohmann/json.hpp>
+                          "${CMAKE_CURRENT_SOURCE_DIR}/options.hpp"
+                          "${PROJECT_SOURCE_DIR}/include/hlmpc/closed_loop/evaluation.hpp")
 # The SUMO pairs: SUMO's headers and HLMPC_HAVE_SUMO for the library's own files only (the
 # Python module links libsumocpp through them but compiles no SUMO code).
 if(HLMPC_HAVE_SUMO)
