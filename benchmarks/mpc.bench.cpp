@@ -31,6 +31,12 @@ void percentiles(benchmark::State& state, std::vector<double>& ms, std::vector<d
   state.counters["iterations"] = sum / static_cast<double>(its.size());
 }
 
+// The benchmark's MPC: the paper's, or with a passenger car's input-rate bounds.
+template <hlmpc::Actuation A>
+hlmpc::MpcProblem<Car> problem_for() {
+  return hlmpc::MpcProblem<Car>(Car{}, hlmpc::with_actuation(hlmpc::MpcSettings<Car>{}, A));
+}
+
 template <class S>
 S make_solver(const hlmpc::MpcProblem<Car>& problem, bool rti = false) {
   if constexpr (std::is_same_v<S, hlmpc::StructuredSolver<Car>>) {
@@ -46,9 +52,9 @@ S make_solver(const hlmpc::MpcProblem<Car>& problem, bool rti = false) {
   }
 }
 
-template <class S>
+template <class S, hlmpc::Actuation A = hlmpc::Actuation::paper>
 void cold(benchmark::State& state) {
-  const hlmpc::MpcProblem<Car> problem;
+  const hlmpc::MpcProblem<Car> problem = problem_for<A>();
   auto solver = make_solver<S>(problem);
   std::vector<double> ms, its;
   int seed = 0;
@@ -65,9 +71,9 @@ void cold(benchmark::State& state) {
 // One closed-loop run per benchmark iteration; each of its 100 warm solves is timed. The executed
 // closed-loop cost (the stage cost of every applied state and input) compares controllers, for
 // example the real-time iteration against the converged one.
-template <class S, bool rti = false>
+template <class S, bool rti = false, hlmpc::Actuation A = hlmpc::Actuation::paper>
 void warm_closed_loop(benchmark::State& state) {
-  const hlmpc::MpcProblem<Car> problem;
+  const hlmpc::MpcProblem<Car> problem = problem_for<A>();
   auto solver = make_solver<S>(problem, rti);
   std::vector<double> ms, its;
   double executed_cost = 0;
@@ -107,9 +113,9 @@ void warm_closed_loop(benchmark::State& state) {
 // Cold-start optimality: on 60 instances not in the timed cold set (seeds 1000-1059), the
 // fraction whose converged cost is at most IPOPT's (cold, its default tolerance) x (1 + 1e-4),
 // and the median and largest relative excess (issue 14's target: 95 %).
-template <class S>
+template <class S, hlmpc::Actuation A = hlmpc::Actuation::paper>
 void cold_optimality(benchmark::State& state) {
-  const hlmpc::MpcProblem<Car> problem;
+  const hlmpc::MpcProblem<Car> problem = problem_for<A>();
   auto solver = make_solver<S>(problem);
   hlmpc::IpoptSolver<Car> ipopt(problem);
   constexpr int count = 60;
@@ -165,5 +171,39 @@ BENCHMARK_TEMPLATE(cold, hlmpc::IpoptSolver<Car>)->Unit(benchmark::kMillisecond)
 BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::IpoptSolver<Car>)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2);
+#endif
+// The same, with the rate-limited MPC (docs/benchmarks.md: side by side with the paper's).
+constexpr auto limited = hlmpc::Actuation::rate_limited;
+BENCHMARK_TEMPLATE(cold, hlmpc::ActiveSetSolver<Car>, limited)
+    ->Name("cold<ActiveSetSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(cold, hlmpc::StructuredSolver<Car>, limited)
+    ->Name("cold<StructuredSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::ActiveSetSolver<Car>, false, limited)
+    ->Name("warm_closed_loop<ActiveSetSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::ActiveSetSolver<Car>, true, limited)
+    ->Name("warm_closed_loop_rti<ActiveSetSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+BENCHMARK_TEMPLATE(warm_closed_loop, hlmpc::StructuredSolver<Car>, false, limited)
+    ->Name("warm_closed_loop<StructuredSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
+#ifdef HLMPC_HAVE_IPOPT
+BENCHMARK_TEMPLATE(cold_optimality, hlmpc::ActiveSetSolver<Car>, limited)
+    ->Name("cold_optimality<ActiveSetSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_TEMPLATE(cold_optimality, hlmpc::StructuredSolver<Car>, limited)
+    ->Name("cold_optimality<StructuredSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_TEMPLATE(cold, hlmpc::IpoptSolver<Car>, limited)
+    ->Name("cold<IpoptSolver>/rate_limited")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(16);
 #endif
 BENCHMARK_MAIN();

@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
     prepare_output_directory(out, "--out");
     return with_scenario(o, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
-      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      const hlmpc::MpcProblem<Car> problem(Car{}, mpc_settings_for<Sc>(o, settings));
       Sc scenario(settings, hlmpc::trial_seed(seed, trial));
       Eigen::VectorXd z;
       std::vector<std::pair<double, Eigen::VectorXd>> decisions;  // (time, z) of each decision
@@ -159,6 +159,14 @@ int main(int argc, char** argv) {
       scene["input_bounds"] = {
           {problem.settings().input_lower(0), problem.settings().input_upper(0)},
           {problem.settings().input_lower(1), problem.settings().input_upper(1)}};
+      // null for an unbounded rate (the paper's MPC).
+      const auto rate = [](double v) {
+        return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+      };
+      const auto& ms = problem.settings();
+      scene["mpc"] = std::string(hlmpc::to_string(actuation_for(o)));
+      scene["input_rate_bounds"] = {{rate(ms.input_rate_lower(0)), rate(ms.input_rate_upper(0))},
+                                    {rate(ms.input_rate_lower(1)), rate(ms.input_rate_upper(1))}};
       hlmpc::write_file_atomically(dir / "scene.json", scene.dump(2) + "\n");
       std::printf(
           "%s, %s after %.1f s (%d steps, %d fallback); wrote %s/{episode,plan,traffic}.csv\n",

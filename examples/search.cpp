@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   add_solver_option(app, o.common);
+  add_mpc_option(app, o.common);
   app.add_option("--budget", o.search.budget, "episodes per scenario at most")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
@@ -102,7 +103,7 @@ int main(int argc, char** argv) {
     prepare_output_file(o.json_path, "--json");
     return with_scenario(o.common, [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
-      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      const hlmpc::MpcProblem<Car> problem(Car{}, mpc_settings_for<Sc>(o.common, settings));
       ProgressLine progress("scenarios", "scenarios");
       const auto t0 = std::chrono::steady_clock::now();
       const auto results = with_solver(o.common, problem, [&](const auto& solver) {

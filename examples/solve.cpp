@@ -15,11 +15,17 @@ int main(int argc, char** argv) {
   CLI::App app{"Solve hlmpc MPC instances given as JSON; prints the results as JSON."};
   std::string input;
   std::string solver_override;
+  std::string mpc = std::string(hlmpc::to_string(programs::default_actuation));
   app.add_option("input", input, "JSON file with one instance or an array of them, or - for stdin")
       ->required();
   app.add_option("--solver", solver_override,
                  "solver for every instance (default: the instance's \"solver\", else active-set): "
                  "structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
+  app.add_option("--mpc", mpc,
+                 "the MPC of instances without an \"mpc\" key: paper (input bounds only) or "
+                 "rate-limited (a passenger car's jerk and steering-rate bounds too)")
+      ->check(CLI::IsMember({"paper", "rate-limited"}))
+      ->capture_default_str();
   app.footer("Example: hlmpc-solve --solver active-set tests/data/instance.json\n");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -40,18 +46,18 @@ int main(int argc, char** argv) {
     } catch (const nlohmann::json::parse_error& e) {
       throw hlmpc::invalid_argument(std::string("input is not valid JSON: ") + e.what());
     }
-    const hlmpc::MpcProblem<Car> problem;
+    const hlmpc::MpcSettings<Car> base = programs::instance_base_settings(mpc);
     const bool many = doc.is_array();
     const nlohmann::json items = many ? doc : nlohmann::json::array({doc});
     std::vector<hlmpc::io::JsonInstance<Car>> instances;
     for (std::size_t i = 0; i < items.size(); ++i) {
       const std::string where = many ? "instance " + std::to_string(i) + ": " : "";
-      instances.push_back(hlmpc::io::read_instance<Car>(items[i], problem.settings(), where));
+      instances.push_back(hlmpc::io::read_instance<Car>(items[i], base, where));
     }
     nlohmann::json out = nlohmann::json::array();
     for (const auto& item : instances) {
       out.push_back(hlmpc::io::result_to_json(
-          solve_one(problem, item, programs::solver_name_for(item, solver_override))));
+          solve_one(item, programs::solver_name_for(item, solver_override))));
     }
     std::cout << (many ? out : out[0]).dump() << "\n";
     return 0;

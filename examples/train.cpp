@@ -156,10 +156,16 @@ hlmpc::Curriculum<Sc> curriculum_for(const TrainOptions& o, const std::vector<in
                                        : hlmpc::crl_curriculum<Sc>(updates);
 }
 
-nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& p,
-                             const std::vector<int>& updates, const std::vector<std::string>& names,
-                             long done) {
-  const hlmpc::TrainerOptions& t = p.trainer;
+// The actuation this run trains with: --mpc, or default_actuation ("policy" has no policy yet).
+hlmpc::Actuation training_actuation(const TrainOptions& o) {
+  return o.common.mpc == "policy" ? default_actuation
+                                  : hlmpc::actuation_from_name(o.common.mpc, "--mpc");
+}
+
+nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerPreset& p,
+                                    const std::vector<int>& updates,
+                                    const std::vector<std::string>& names, long done,
+                                    const hlmpc::TrainerOptions& t) {
   return {{"method", display_name(o.common.method)},
           {"preset", p.name},
           {"solver", o.common.solver},
@@ -187,6 +193,19 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
           {"central_differences", t.central_differences},
           {"scenarios_per_update", t.scenarios_per_update},
           {"max_iterations", o.common.max_iterations}};
+}
+
+nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& p,
+                             const std::vector<int>& updates, const std::vector<std::string>& names,
+                             long done) {
+  const hlmpc::TrainerOptions& t = p.trainer;
+  nlohmann::json j = training_json_fields(o, p, updates, names, done, t);
+  // Recorded where it is not the paper's, so that the paper's runs write the files they wrote
+  // before input-rate bounds existed (actuation_of reads a missing key as the paper's).
+  if (training_actuation(o) != hlmpc::Actuation::paper) {
+    j["mpc"] = std::string(hlmpc::to_string(training_actuation(o)));
+  }
+  return j;
 }
 
 std::string csv_header(int nz) {
@@ -265,6 +284,12 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
                                     got.dump() + ", this run's is " + expected[key].dump());
       }
     }
+    if (actuation_of(*state) != training_actuation(o)) {
+      throw std::invalid_argument(
+          "--resume " + o.resume + ": the checkpoint was trained with --mpc " +
+          std::string(hlmpc::to_string(actuation_of(*state))) + ", this run's is " +
+          std::string(hlmpc::to_string(training_actuation(o))));
+    }
     start = state->training.at("updates_done").get<long>();
     rows = read_rows(dir / "training.csv", start, wall_offset);
     if (root)
@@ -308,7 +333,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
 
   // Every stage shares one MPC: the scenarios' road bounds are the same across curricula.
   const hlmpc::MpcProblem<Car> problem(
-      Car{}, hlmpc::mpc_settings_for<Sc, Car>(curriculum.stages.front().scenario));
+      Car{}, hlmpc::mpc_settings_for<Sc, Car>(
+                 curriculum.stages.front().scenario,
+                 hlmpc::with_actuation(hlmpc::MpcSettings<Car>{}, training_actuation(o))));
   hlmpc::TrainerOptions to = preset.trainer;
   to.seed = o.seed;
   to.threads = threads_for(o.common.sim, o.threads);
@@ -420,6 +447,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"hlmpc", "paper"}))
       ->capture_default_str();
   add_solver_option(app, o.common);
+  add_mpc_option(app, o.common);
   // Overrides of the preset's values, for ablations.
   app.add_flag_callback(
       "--central", [&o] { o.central = true; },

@@ -84,16 +84,20 @@ void set_data_directory() {
 
 // ---- solve ---------------------------------------------------------------------------------
 
-py::object solve(const py::object& instance, const std::optional<std::string>& solver) {
+py::object solve(const py::object& instance, const std::optional<std::string>& solver,
+                 const std::string& mpc) {
   const nlohmann::json doc = to_json(instance);
-  const hlmpc::MpcProblem<Car> problem;
+  if (mpc != "paper" && mpc != "rate-limited") {
+    throw py::value_error("mpc = \"" + mpc + "\": must be paper or rate-limited");
+  }
+  const hlmpc::MpcSettings<Car> base = programs::instance_base_settings(mpc);
   const bool many = doc.is_array();
   const nlohmann::json items = many ? doc : nlohmann::json::array({doc});
   std::vector<hlmpc::io::JsonInstance<Car>> parsed;
   try {
     for (std::size_t i = 0; i < items.size(); ++i) {
       const std::string where = many ? "instance " + std::to_string(i) + ": " : "";
-      parsed.push_back(hlmpc::io::read_instance<Car>(items[i], problem.settings(), where));
+      parsed.push_back(hlmpc::io::read_instance<Car>(items[i], base, where));
     }
   } catch (const nlohmann::json::exception& e) {
     throw py::value_error(std::string("bad input: ") + e.what());
@@ -104,7 +108,7 @@ py::object solve(const py::object& instance, const std::optional<std::string>& s
     hlmpc::SolveResult<Car> r;
     {
       py::gil_scoped_release release;
-      r = programs::solve_one(problem, item, name);
+      r = programs::solve_one(item, name);
     }
     py::dict d = to_python(hlmpc::io::result_to_json(r));
     d["x"] = rows_of(r.x);
@@ -118,7 +122,8 @@ py::object solve(const py::object& instance, const std::optional<std::string>& s
 
 programs::CommonOptions common_options(const std::string& method, const std::string& scenario,
                                        int curriculum, const std::optional<std::string>& solver,
-                                       const std::optional<std::string>& policy) {
+                                       const std::optional<std::string>& policy,
+                                       const std::string& mpc = "policy") {
   const auto& names = programs::method_names();
   const auto m = names.find(method);
   if (m == names.end()) {
@@ -135,7 +140,11 @@ programs::CommonOptions common_options(const std::string& method, const std::str
   if (s != "active-set" && s != "structured") {
     throw py::value_error("solver = \"" + s + "\": must be active-set or structured");
   }
+  if (mpc != "paper" && mpc != "rate-limited" && mpc != "policy") {
+    throw py::value_error("mpc = \"" + mpc + "\": must be paper, rate-limited or policy");
+  }
   programs::CommonOptions o;
+  o.mpc = mpc;
   o.method = m->second;
   o.scenario = scenario;
   o.curriculum = curriculum;
@@ -156,9 +165,9 @@ std::string decision_period_text(const py::object& period) {
 py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
                     const std::optional<std::string>& policy, int curriculum,
                     const std::string& scenario, const std::optional<std::string>& solver,
-                    int threads, const py::object& decision_period) {
+                    int threads, const py::object& decision_period, const std::string& mpc) {
   programs::EvaluationRequest r;
-  r.common = common_options(method, scenario, curriculum, solver, policy);
+  r.common = common_options(method, scenario, curriculum, solver, policy, mpc);
   r.common.decision_period = decision_period_text(decision_period);
   if (r.common.decision_period != "policy") {
     try {
@@ -217,7 +226,8 @@ class LaneChangeEnv {
     if (!z.allFinite()) throw std::invalid_argument("z has a non-finite entry");
     return dispatch([&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
-      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      const hlmpc::MpcProblem<Car> problem(Car{},
+                                           programs::mpc_settings_for<Sc>(options_, settings));
       Sc sc(settings, seed);
       const hlmpc::Observation obs = hlmpc::observe(sc, sc.ego_start());
       hlmpc::EpisodeOptions eo;
@@ -244,8 +254,9 @@ class LaneChangeEnv {
 
  public:
   LaneChangeEnv(const std::string& scenario, int curriculum,
-                const std::optional<std::string>& solver, const std::string& layout)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt)) {
+                const std::optional<std::string>& solver, const std::string& layout,
+                const std::string& mpc)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc)) {
     if (layout != "augmented" && layout != "se3") {
       throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
     }
@@ -372,8 +383,9 @@ class DecisionEnvironmentOf final : public AnyDecisionEnvironment {
 class DecisionEnv {
  public:
   DecisionEnv(const std::string& scenario, int curriculum, const py::object& decision_period,
-              const std::optional<std::string>& solver, const std::string& layout)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt)) {
+              const std::optional<std::string>& solver, const std::string& layout,
+              const std::string& mpc)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc)) {
     if (layout != "augmented" && layout != "se3") {
       throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
     }
@@ -386,7 +398,8 @@ class DecisionEnv {
     options_env_ = eo;
     auto make = [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
-      const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+      const hlmpc::MpcProblem<Car> problem(Car{},
+                                           programs::mpc_settings_for<Sc>(options_, settings));
       programs::with_solver(options_, problem, [&](const auto& s) {
         using S = std::decay_t<decltype(s)>;
         env_ = std::make_unique<DecisionEnvironmentOf<Sc, S>>(settings, s, eo);
@@ -560,30 +573,34 @@ PYBIND11_MODULE(hlmpc, m) {
   });
 
   m.def("solve", &solve, py::arg("instance"), py::arg("solver") = py::none(),
+        py::arg("mpc") = std::string(hlmpc::to_string(programs::default_actuation)),
         "Solves one MPC instance given as a dict (or a list of them) with the keys of "
-        "hlmpc-solve's JSON (docs/solve_json.md). Returns a dict with the same keys; 'x' "
+        "hlmpc-solve's JSON (docs/solve_json.md); mpc: the MPC of instances without an 'mpc' "
+        "key, 'paper' or 'rate-limited'. Returns a dict with the same keys; 'x' "
         "(N+1 x 6) and 'u' (N x 2) are numpy arrays. Bad input raises ValueError with "
         "hlmpc-solve's message.");
   m.def("evaluate", &evaluate, py::arg("method"), py::arg("trials"), py::arg("seed"),
         py::arg("policy") = py::none(), py::arg("curriculum") = 3, py::arg("scenario") = "paper",
         py::arg("solver") = py::none(), py::arg("threads") = 0,
-        py::arg("decision_period") = "policy",
+        py::arg("decision_period") = "policy", py::arg("mpc") = "policy",
         "Evaluates a method (mpc-he, mpc-crl, mpc-rl, mpc-se3-crl) over `trials` seeded "
         "closed-loop trials, as hlmpc-eval does: the same numbers and the keys of its --json "
         "summary, plus trial_outcomes and trial_durations (per trial, in order). A learned "
         "method without `policy` uses its shipped policy. decision_period: 'policy' (the "
-        "policy file's), 'once', or seconds.");
+        "policy file's), 'once', or seconds; mpc: 'paper', 'rate-limited' (input-rate bounds, "
+        "docs/mpc.md) or 'policy' (the one the policy was trained with).");
 
   py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
                             "The lane-change world for episodic RL: reset(seed) gives the "
                             "initial observation, rollout(z) runs the closed loop with decision "
                             "z, rollouts(zs, seeds) runs many in C++ threads (GIL released).")
-      .def(py::init<const std::string&, int, const std::optional<std::string>&,
+      .def(py::init<const std::string&, int, const std::optional<std::string>&, const std::string&,
                     const std::string&>(),
            py::arg("scenario") = "paper", py::arg("curriculum") = 3, py::arg("solver") = py::none(),
-           py::arg("layout") = "augmented",
+           py::arg("layout") = "augmented", py::arg("mpc") = "policy",
            "scenario: paper or reference; curriculum 1-3; solver: active-set (default) or "
-           "structured; layout: augmented (|z| = 13) or se3 (|z| = 4).")
+           "structured; layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, "
+           "rate-limited, or policy (the programs' default for MPC-HE).")
       .def("reset", &LaneChangeEnv::reset, py::arg("seed"),
            "Draws the scenario of `seed` (hlmpc-eval's trial i uses trial_seed(seed, i)); "
            "returns the initial observation (10,).")
@@ -609,13 +626,14 @@ PYBIND11_MODULE(hlmpc, m) {
       "info['outcome'] is success, collision or timeout when it ends. A policy's decide(obs[:10], "
       "obs[10]) at every step gives the episode hlmpc-eval runs (docs/python.md).")
       .def(py::init<const std::string&, int, const py::object&, const std::optional<std::string>&,
-                    const std::string&>(),
+                    const std::string&, const std::string&>(),
            py::arg("scenario") = "paper", py::arg("curriculum") = 3,
            py::arg("decision_period") = 0.5, py::arg("solver") = py::none(),
-           py::arg("layout") = "augmented",
+           py::arg("layout") = "augmented", py::arg("mpc") = "policy",
            "scenario: paper or reference; curriculum 1-3 (c_c of R_LC: 2 in 3, else 1); "
            "decision_period: seconds or 'once'; solver: active-set (default) or structured; "
-           "layout: augmented (|z| = 13) or se3 (|z| = 4).")
+           "layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, rate-limited, or policy "
+           "(the programs' default for MPC-HE).")
       .def("reset", &DecisionEnv::reset, py::kw_only(), py::arg("seed"),
            "Starts the episode of scenario seed `seed` (hlmpc-eval's trial i plays "
            "trial_seed(seed, i)); returns (obs, info).")

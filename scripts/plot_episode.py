@@ -155,7 +155,7 @@ def world_view(directory, steps, traffic, scene, time):
 def profiles(directory, steps, scene):
     applied = [s for s in steps if s["a"] != ""]
     executed = [s for s in steps if s["px"] != ""]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     axes[0].plot([num(s, "t") for s in executed], [num(s, "vx") for s in executed], label="ego v_x")
     axes[0].plot([num(s, "t") for s in applied], [num(s, "chance_vx") for s in applied],
                  ls="--", label="chance v_x")
@@ -165,10 +165,21 @@ def profiles(directory, steps, scene):
     axes[1].set_ylabel("a [m/s^2]")
     axes[2].step([num(s, "t") for s in applied], [num(s, "delta") for s in applied], where="post")
     axes[2].set_ylabel("delta [rad]")
-    axes[2].set_xlabel("t [s]")
-    for ax, (lo, hi) in zip(axes[1:], scene.get("input_bounds", [])):
+    # The steering rate between applied inputs (the first against zero, the episode's start).
+    times = [num(s, "t") for s in applied]
+    deltas = [num(s, "delta") for s in applied]
+    dt = times[1] - times[0] if len(times) > 1 else 0.1
+    rates = [(d - p) / dt for d, p in zip(deltas, [0.0] + deltas[:-1])]
+    axes[3].step(times, rates, where="post")
+    axes[3].set_ylabel("d delta / dt [rad/s]")
+    axes[3].set_xlabel("t [s]")
+    for ax, (lo, hi) in zip(axes[1:3], scene.get("input_bounds", [])):
         ax.axhline(lo, color="grey", lw=0.6, ls=":")
         ax.axhline(hi, color="grey", lw=0.6, ls=":")
+    rate_bounds = scene.get("input_rate_bounds")
+    if rate_bounds and rate_bounds[1][0] is not None:
+        for bound in rate_bounds[1]:
+            axes[3].axhline(bound, color="grey", lw=0.6, ls=":")
     fig.suptitle(f"{scene['method']}: speed and action profiles ({scene['outcome']})", fontsize=10)
     save(fig, os.path.join(directory, "profiles.png"))
 

@@ -6,6 +6,7 @@ set(HLMPC_TEST_SOURCES
   mpc/mpc.test.cpp
   solvers/solvers.test.cpp
   solvers/active_set.test.cpp
+  solvers/rate_bounds.test.cpp
   scenario/scenario.test.cpp
   scenario/centreline.test.cpp
   closed_loop/closed_loop.test.cpp
@@ -37,6 +38,17 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(solve_json_instance PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
   add_test(NAME solve_json_active_set COMMAND hlmpc-solve --solver active-set ${CMAKE_CURRENT_SOURCE_DIR}/data/instance.json)
   set_tests_properties(solve_json_active_set PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
+  add_test(NAME solve_json_rate_limited COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/instance_rate_limited.json)
+  set_tests_properties(solve_json_rate_limited PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
+  add_test(NAME solve_json_unreachable_u_prev COMMAND sh -c "echo '{\"x0\":[30,-2.5,0,5,0,0],\"x_goal\":[50,2.5,0,2,0,0],\"z\":[45,-1,0.1,6,0,0,1,1,1,1,1,1,2],\"u_prev\":[0,0.9],\"mpc\":\"rate-limited\"}' | $<TARGET_FILE:hlmpc-solve> - 2>&1")
+  set_tests_properties(solve_json_unreachable_u_prev PROPERTIES PASS_REGULAR_EXPRESSION "u_prev\\[1\\] = 0.9")
+  add_test(NAME solve_json_bad_rate_bound COMMAND sh -c "echo '{\"x0\":[30,-2.5,0,5,0,0],\"x_goal\":[50,2.5,0,2,0,0],\"z\":[45,-1,0.1,6,0,0,1,1,1,1,1,1,2],\"input_rate_lower\":[null,0.5]}' | $<TARGET_FILE:hlmpc-solve> - 2>&1")
+  set_tests_properties(solve_json_bad_rate_bound PROPERTIES PASS_REGULAR_EXPRESSION "input_rate_lower\\[1\\]")
+  add_test(NAME eval_rate_limited COMMAND hlmpc-eval --method mpc-he --trials 4 --threads 2 --seed 3 --mpc rate-limited
+                                         --json ${CMAKE_CURRENT_BINARY_DIR}/eval_rate_limited.json)
+  set_tests_properties(eval_rate_limited PROPERTIES PASS_REGULAR_EXPRESSION "mpc rate-limited;.*m/s.3, 0 bound-to-bound steering reversals")
+  add_test(NAME eval_bad_mpc COMMAND hlmpc-eval --method mpc-he --trials 2 --mpc car)
+  set_tests_properties(eval_bad_mpc PROPERTIES WILL_FAIL TRUE)
   add_test(NAME solve_json_bad_value COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_instance.json)
   set_tests_properties(solve_json_bad_value PROPERTIES WILL_FAIL TRUE)
   add_test(NAME solve_json_bad_value_message COMMAND hlmpc-solve ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_instance.json)

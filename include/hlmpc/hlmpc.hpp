@@ -27,6 +27,7 @@
 #include "hlmpc/learning/trainer.hpp"
 #include "hlmpc/models/dynamic_bicycle.hpp"
 #include "hlmpc/models/kinematic_bicycle.hpp"
+#include "hlmpc/mpc/actuation.hpp"
 #include "hlmpc/mpc/decision_layout.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/settings.hpp"

@@ -39,6 +39,34 @@ def test_solve_agrees_with_hlmpc_solve():
         np.testing.assert_allclose(mine["u"], np.array(cli["u"]), rtol=0, atol=1e-12)
 
 
+def test_solve_with_rate_bounds():
+    with open(INSTANCE) as f:
+        instance = json.load(f)
+    instance["u_prev"] = [1.0, 0.3]
+    limited = hlmpc.solve(instance, mpc="rate-limited")
+    assert limited["status"] == "converged"
+    rates = np.diff(np.vstack([instance["u_prev"], limited["u"]]), axis=0) / 0.1
+    assert np.all(np.abs(rates[:, 0]) <= 5.0 + 1e-7)
+    assert np.all(np.abs(rates[:, 1]) <= 0.5 + 1e-7)
+    own = hlmpc.solve(dict(instance, input_rate_lower=[None, -0.2], input_rate_upper=[None, 0.2]))
+    assert np.all(np.abs(np.diff(own["u"][:, 1])) <= 0.02 + 1e-9)
+    with pytest.raises(ValueError, match="u_prev"):
+        hlmpc.solve(dict(instance, u_prev=[0.0, 0.9]), mpc="rate-limited")
+    with pytest.raises(ValueError, match="mpc"):
+        hlmpc.solve(instance, mpc="car")
+
+
+def test_evaluate_reports_comfort_and_takes_the_mpc():
+    paper = hlmpc.evaluate("mpc-he", trials=3, seed=5, mpc="paper")
+    limited = hlmpc.evaluate("mpc-he", trials=3, seed=5, mpc="rate-limited")
+    assert paper["mpc"] == "paper" and limited["mpc"] == "rate-limited"
+    assert limited["comfort"]["steering_rate_rad_s"]["max"] <= 0.5 + 1e-6
+    assert limited["comfort"]["steering_reversals"] == 0
+    assert paper["comfort"]["steering_rate_rad_s"]["max"] > 5.0
+    with pytest.raises(ValueError, match="mpc"):
+        hlmpc.evaluate("mpc-he", trials=1, seed=5, mpc="fast")
+
+
 def test_solve_accepts_numpy_arrays():
     with open(INSTANCE) as f:
         instance = json.load(f)

@@ -59,6 +59,17 @@ void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
+  add_mpc_option(app, o);
+}
+
+void add_mpc_option(CLI::App& app, CommonOptions& o) {
+  app.add_option("--mpc", o.mpc,
+                 "the MPC's actuation: paper (input bounds only), rate-limited (a passenger "
+                 "car's jerk and steering-rate bounds too, docs/mpc.md), or policy (the one the "
+                 "policy was trained with; " +
+                     std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)")
+      ->check(CLI::IsMember({"paper", "rate-limited", "policy"}))
+      ->capture_default_str();
 }
 
 }  // namespace programs

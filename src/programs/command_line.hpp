@@ -21,4 +21,7 @@ void add_solver_option(CLI::App& app, CommonOptions& o);
 /// `--method`, `--policy`, `--scenario`, `--sim`, `--road`, `--curriculum`, `--max-iterations`.
 void add_common_options(CLI::App& app, CommonOptions& o);
 
+/// --mpc (part of the common options; hlmpc-train adds it alone).
+void add_mpc_option(CLI::App& app, CommonOptions& o);
+
 }  // namespace programs

@@ -58,6 +58,17 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
   j["mpc_solve_ms"] = {{"p50", 1e3 * ev.solve_time_quantile(0.5)},
                        {"p99", 1e3 * ev.solve_time_quantile(0.99)},
                        {"max", 1e3 * ev.solve_time_quantile(1.0)}};
+  j["mpc"] = std::string(hlmpc::to_string(actuation_for(r.common)));
+  // Comfort over every closed-loop step (docs/scenario.md): the bound-to-bound steering of the
+  // paper's MPC shows here.
+  j["comfort"] = {{"steering_rate_rad_s",
+                   {{"p50", ev.steering_rate_quantile(0.5)},
+                    {"p99", ev.steering_rate_quantile(0.99)},
+                    {"max", ev.steering_rate_quantile(1.0)}}},
+                  {"jerk_m_s3", {{"p50", ev.jerk_quantile(0.5)}, {"p99", ev.jerk_quantile(0.99)}}},
+                  {"steering_reversals", ev.steering_reversals()},
+                  {"steering_reversals_per_trial",
+                   ev.trials.empty() ? 0.0 : double(ev.steering_reversals()) / ev.trials.size()}};
   j["steps"] = ev.steps();
   j["fallback_steps"] = ev.fallback_steps();
   j["max_iterations"] = r.common.max_iterations;

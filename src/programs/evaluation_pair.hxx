@@ -21,7 +21,7 @@ hlmpc::Evaluation evaluate_pair(const EvaluationRequest& r,
       throw std::invalid_argument("--flow-speed-std applies to the paper scenario only");
     }
   }
-  const hlmpc::MpcProblem<Car> problem(Car{}, hlmpc::mpc_settings_for<Sc, Car>(settings));
+  const hlmpc::MpcProblem<Car> problem(Car{}, mpc_settings_for<Sc>(r.common, settings));
   const S solver = make_solver<S>(r.common, problem);
   const auto [begin, end] =
       hlmpc::distributed::block_of(r.rank, r.ranks, static_cast<std::size_t>(r.trials));

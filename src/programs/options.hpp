@@ -16,9 +16,11 @@
 #include "hlmpc/distributed/launch.hpp"
 #include "hlmpc/io/policy_file.hpp"
 #include "hlmpc/learning/policy.hpp"
+#include "hlmpc/mpc/actuation.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/scenario/lane_change_scenario.hpp"
 #include "hlmpc/scenario/reference_scenario.hpp"
+#include "programs/actuation.hpp"
 #include "programs/files.hpp"
 #include "programs/solvers.hpp"
 #if HLMPC_HAVE_SUMO
@@ -73,7 +75,18 @@ struct CommonOptions {
   /// Seconds between decisions, "once", or "policy": the policy file's own period (once for
   /// MPC-HE and for policy files before version 3).
   std::string decision_period = "policy";
+  /// The MPC's actuation: "paper", "rate-limited", or "policy": the one the policy was trained
+  /// with (recorded in its file; "paper" for files that do not say), default_actuation for MPC-HE.
+  std::string mpc = "policy";
 };
+
+/// The actuation a policy file was trained with (its training record's "mpc"; "paper" when the
+/// file does not say, as every file written before input-rate bounds existed).
+inline hlmpc::Actuation actuation_of(const hlmpc::PolicyFile& file) {
+  const auto it = file.training.find("mpc");
+  if (it == file.training.end() || !it->is_string()) return hlmpc::Actuation::paper;
+  return hlmpc::actuation_from_name(it->get<std::string>(), "policy training.mpc");
+}
 
 /// A --decision-period value ("once" or positive seconds) as a period; throws
 /// std::invalid_argument naming the bad value.
@@ -103,6 +116,37 @@ double decision_period_for(const CommonOptions& o, const D& source) {
   } else {
     return hlmpc::decide_once;
   }
+}
+
+/// The policy file the options' learned method runs: --policy, or the shipped one (announced once
+/// on stderr when `announce`). Throws std::invalid_argument for a missing file.
+inline std::string policy_path(const CommonOptions& o, bool announce) {
+  if (!o.policy.empty()) {
+    check_input_file(o.policy, "--policy");
+    return o.policy;
+  }
+  const std::string path = shipped_policy(command_name(o.method)).string();
+  if (announce && hlmpc::distributed::launched_rank() == 0) {  // once, not once per MPI rank
+    std::fprintf(stderr, "%s: no --policy given, using the shipped policy %s\n",
+                 display_name(o.method).c_str(), path.c_str());
+  }
+  return path;
+}
+
+/// The actuation the options run the MPC with (--mpc; "policy" reads the policy file).
+inline hlmpc::Actuation actuation_for(const CommonOptions& o) {
+  if (o.mpc != "policy") return hlmpc::actuation_from_name(o.mpc, "--mpc");
+  if (o.method == Method::he) return default_actuation;
+  return actuation_of(hlmpc::load_policy(policy_path(o, false)));
+}
+
+/// The MPC settings of the options' actuation, for scenario type Sc with `scenario` settings
+/// (its road bounds).
+template <class Sc>
+hlmpc::MpcSettings<Car> mpc_settings_for(const CommonOptions& o,
+                                         const typename Sc::Settings& scenario) {
+  return hlmpc::mpc_settings_for<Sc, Car>(
+      scenario, hlmpc::with_actuation(hlmpc::MpcSettings<Car>{}, actuation_for(o)));
 }
 
 /// A real-time solver S for `problem` with the options' iteration cap.
@@ -141,16 +185,7 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
     expert.state_weight = mpc.state_weight;
     return f(expert);
   }
-  std::string path = o.policy;
-  if (path.empty()) {
-    path = shipped_policy(command_name(o.method)).string();
-    if (hlmpc::distributed::launched_rank() == 0) {  // once, not once per MPI rank
-      std::fprintf(stderr, "%s: no --policy given, using the shipped policy %s\n", name.c_str(),
-                   path.c_str());
-    }
-  } else {
-    check_input_file(path, "--policy");
-  }
+  const std::string path = policy_path(o, true);
   const hlmpc::PolicyFile file = hlmpc::load_policy(path);
   if (file.policy.layout() != layout_of(o.method)) {
     throw std::invalid_argument(

@@ -38,9 +38,14 @@ std::string solver_name_for(const hlmpc::io::JsonInstance<Car>& item, const std:
   return name;
 }
 
-hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
-                                  const hlmpc::io::JsonInstance<Car>& item,
+hlmpc::MpcSettings<Car> instance_base_settings(const std::string& actuation) {
+  return hlmpc::with_actuation(hlmpc::MpcSettings<Car>{},
+                               hlmpc::actuation_from_name(actuation, "--mpc"));
+}
+
+hlmpc::SolveResult<Car> solve_one(const hlmpc::io::JsonInstance<Car>& item,
                                   const std::string& solver_name) {
+  const hlmpc::MpcProblem<Car> problem(Car{}, item.settings);
   if (solver_name == "structured") return solve_with<hlmpc::StructuredSolver<Car>>(problem, item);
   if (solver_name == "active-set") return solve_with<hlmpc::ActiveSetSolver<Car>>(problem, item);
 #ifdef HLMPC_HAVE_IPOPT

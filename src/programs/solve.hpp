@@ -8,6 +8,7 @@
 #include "hlmpc/io/json_instance.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
+#include "programs/actuation.hpp"
 #include "programs/solvers.hpp"
 
 namespace programs {
@@ -16,10 +17,13 @@ namespace programs {
 /// default (active-set). Throws hlmpc::invalid_argument for IPOPT in a build without it.
 std::string solver_name_for(const hlmpc::io::JsonInstance<Car>& item, const std::string& override);
 
-/// Solves one instance with the named solver (its tolerance and iteration cap from the
-/// instance when given).
-hlmpc::SolveResult<Car> solve_one(const hlmpc::MpcProblem<Car>& problem,
-                                  const hlmpc::io::JsonInstance<Car>& item,
+/// Solves one instance with the named solver, on the MPC of the instance's settings (its
+/// actuation), with its tolerance and iteration cap when given.
+hlmpc::SolveResult<Car> solve_one(const hlmpc::io::JsonInstance<Car>& item,
                                   const std::string& solver_name);
+
+/// The MPC settings an instance starts from: the defaults with `actuation` ("paper" or
+/// "rate-limited"; an instance's "mpc" and rate keys override them).
+hlmpc::MpcSettings<Car> instance_base_settings(const std::string& actuation);
 
 }  // namespace programs

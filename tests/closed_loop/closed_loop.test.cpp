@@ -218,6 +218,83 @@ TEST_CASE("fallback on injected solver failures: shifted plan, then braking, alw
   }
 }
 
+TEST_CASE("under rate bounds the fallback steers and brakes no faster than the MPC may") {
+  const auto settings =
+      hlmpc::with_actuation(hlmpc::MpcSettings<Car>{}, hlmpc::Actuation::rate_limited);
+  const hlmpc::MpcProblem<Car> problem(Car{}, settings);
+  FlakySolver solver{hlmpc::StructuredSolver<Car>(problem), {}, true, 0, {}};
+  for (int c = 3; c < 80; ++c) solver.failing_calls.insert(c);
+  hlmpc::MpcController<FlakySolver> controller(solver);
+  controller.reset();
+  hlmpc::MpcInstance<Car> in;
+  in.x0 << 0, -2.5, 0.1, 8, 0, 0;  // heading off the lane: the brake also steers back
+  in.x_goal << 40, 2.5, 0, 4, 0, 0;
+  int braked = 0;
+  for (int k = 0; k < 80; ++k) {
+    const auto step = controller.control(in);
+    check_in_bounds(step.u, settings);
+    const hlmpc::Input<Car> rate = (step.u - in.u_prev) / settings.dt;
+    CAPTURE(k);
+    CHECK((rate.array() <= settings.input_rate_upper.array() + 1e-9).all());
+    CHECK((rate.array() >= settings.input_rate_lower.array() - 1e-9).all());
+    braked += step.source == hlmpc::InputSource::brake;
+    in.u_prev = step.u;
+    in.x0 = problem.model().step(in.x0, step.u, 0.1);
+    in.t += 0.1;
+    REQUIRE(in.x0.allFinite());
+  }
+  CHECK(braked > 10);
+}
+
+TEST_CASE("comfort: steering rates, jerks and bound-to-bound reversals of the applied inputs") {
+  const hlmpc::MpcSettings<Car> settings;
+  std::vector<hlmpc::Input<Car>> inputs(4);
+  inputs[0] << 0.0, 0.0;
+  inputs[1] << 1.0, 0.6;   // 0.6 rad in one step: not more than half the 1.2 rad range
+  inputs[2] << 1.0, -0.6;  // 1.2 rad: bound to bound
+  inputs[3] << -2.0, -0.6;
+  hlmpc::TrialRecord rec;
+  hlmpc::record_comfort(inputs, settings, rec);
+  REQUIRE(rec.steering_rates.size() == 4);
+  CHECK(rec.steering_rates[0] == 0.0);
+  CHECK(rec.steering_rates[1] == doctest::Approx(6.0));
+  CHECK(rec.steering_rates[2] == doctest::Approx(12.0));
+  CHECK(rec.steering_rates[3] == 0.0);
+  CHECK(rec.jerks[1] == doctest::Approx(10.0));
+  CHECK(rec.jerks[3] == doctest::Approx(30.0));
+  CHECK(rec.steering_reversals == 1);
+  hlmpc::Evaluation ev;
+  ev.trials = {rec, rec};
+  CHECK(ev.steering_reversals() == 2);
+  CHECK(ev.steering_rate_quantile(1.0) == doctest::Approx(12.0));
+  CHECK(ev.jerk_quantile(0.0) == 0.0);
+}
+
+TEST_CASE("an evaluation with the rate-limited MPC applies only inputs a car can follow") {
+  const auto s = hlmpc::LaneChangeSettings::curriculum(3);
+  const hlmpc::MpcProblem<Car> paper(Car{},
+                                     hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(s));
+  const hlmpc::MpcProblem<Car> limited(
+      Car{},
+      hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(
+          s, hlmpc::with_actuation(hlmpc::MpcSettings<Car>{}, hlmpc::Actuation::rate_limited)));
+  hlmpc::EvaluationOptions eo;
+  eo.trials = 4;
+  eo.seed = 9;
+  eo.threads = 2;
+  const hlmpc::HumanExpert expert;
+  const auto ev_limited = hlmpc::evaluate<hlmpc::LaneChangeScenario>(
+      s, hlmpc::ActiveSetSolver<Car>(limited), expert, eo);
+  const auto ev_paper =
+      hlmpc::evaluate<hlmpc::LaneChangeScenario>(s, hlmpc::ActiveSetSolver<Car>(paper), expert, eo);
+  CHECK(ev_limited.steering_rate_quantile(1.0) <= 0.5 + 1e-6);
+  CHECK(ev_limited.jerk_quantile(1.0) <= 5.0 + 1e-6);
+  CHECK(ev_limited.steering_reversals() == 0);
+  CHECK(ev_limited.fallback_steps() == 0);
+  // The paper's MPC is the one that steers from bound to bound.
+  CHECK(ev_paper.steering_rate_quantile(1.0) > 5.0);
+}
+
 TEST_CASE("an episode counts the fallback steps of a failing solver") {
   HandBuilt::Settings s;
   FlakySolver solver{hlmpc::StructuredSolver<Car>(problem_for(s)), {5, 6, 7}, false, 0, {}};

@@ -102,29 +102,36 @@ class MpcController {
       plan_next_ = 1;
       plan_left_ = static_cast<int>(plan_.cols()) - 1;
       warm_ = true;
-      step.u = clamp(r->u.col(0), set);
+      step.u = clamp(r->u.col(0), set, instance.u_prev);
       step.source = InputSource::mpc;
       return step;
     }
     warm_ = false;
     if (plan_left_ > 0) {
-      step.u = clamp(plan_.col(plan_next_), set);
+      step.u = plan_.col(plan_next_);
       // An open-loop plan may brake through zero speed; the fallback stops instead.
       const double v = std::isfinite(instance.x0(3)) ? std::max(instance.x0(3), 0.0) : 0.0;
       step.u(0) = std::max(step.u(0), std::min(-v / set.dt, 0.0));
+      step.u = clamp(step.u, set, instance.u_prev);
       ++plan_next_;
       --plan_left_;
       step.source = InputSource::shifted_plan;
       return step;
     }
-    step.u = brake(instance.x0, set);
+    step.u = clamp(brake(instance.x0, set), set, instance.u_prev);
     step.source = InputSource::brake;
     return step;
   }
 
  private:
-  static Input<Model> clamp(const Input<Model>& u, const MpcSettings<Model>& set) {
-    return u.cwiseMax(set.input_lower).cwiseMin(set.input_upper);
+  // Into the input bounds and, where the rates are bounded, into what the actuators reach from
+  // the previous input: a fallback brakes or steers no faster than the MPC would.
+  static Input<Model> clamp(const Input<Model>& u, const MpcSettings<Model>& set,
+                            const Input<Model>& u_prev) {
+    if (!set.has_input_rate_bounds() || !u_prev.allFinite()) {
+      return u.cwiseMax(set.input_lower).cwiseMin(set.input_upper);
+    }
+    return set.project_input(u, u_prev);
   }
   Input<Model> brake(const State<Model>& x, const MpcSettings<Model>& set) const {
     Input<Model> u;

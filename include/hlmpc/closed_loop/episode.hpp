@@ -114,6 +114,7 @@ struct Episode {
   State<M> final_state;                   ///< ego state at the end
   std::vector<double> solve_times;        ///< per step [s]
   std::vector<Status> statuses;           ///< per step
+  std::vector<Input<M>> inputs;           ///< the applied input, per step (the comfort metrics)
   std::vector<StepRecord<M>> log;         ///< per step, when EpisodeOptions::record
 };
 
@@ -192,6 +193,7 @@ class EpisodeStepper {
     ControlStep<Model> step = controller_.control(in_);
     ep_.solve_times.push_back(step.solve_time);
     ep_.statuses.push_back(step.status);
+    ep_.inputs.push_back(step.u);
     ep_.fallback_steps += step.source != InputSource::mpc;
     if (options_.record) {
       StepRecord<Model> rec;

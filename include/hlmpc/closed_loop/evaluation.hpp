@@ -54,7 +54,34 @@ struct TrialRecord {
   int decisions = 0;                      ///< decisions taken
   Eigen::VectorXd z;                      ///< the decision vector taken at t = 0
   std::vector<double> solve_times;        ///< per step [s]
+  // Comfort (record_comfort), for two-input models whose inputs are (acceleration, steering
+  // angle), as the bicycle models'; empty and 0 for other models. The first step is taken against
+  // the episode's initial input, zero.
+  std::vector<double> steering_rates;  ///< per step, |delta_k - delta_{k-1}| / dt [rad/s]
+  std::vector<double> jerks;           ///< per step, |a_k - a_{k-1}| / dt [m/s^3]
+  int steering_reversals =
+      0;  ///< steps whose steering moved by over half its range (bound to bound)
 };
+
+/// Fills a trial's comfort record from the applied inputs of its episode (two-input models).
+template <VehicleModel M>
+void record_comfort(const std::vector<Input<M>>& inputs, const MpcSettings<M>& settings,
+                    TrialRecord& rec) {
+  rec.steering_rates.clear();
+  rec.jerks.clear();
+  rec.steering_reversals = 0;
+  if constexpr (M::nu == 2) {
+    const double half_range = 0.5 * (settings.input_upper(1) - settings.input_lower(1));
+    Input<M> before = Input<M>::Zero();
+    for (const Input<M>& u : inputs) {
+      const Input<M> change = (u - before).cwiseAbs();
+      rec.jerks.push_back(change(0) / settings.dt);
+      rec.steering_rates.push_back(change(1) / settings.dt);
+      rec.steering_reversals += change(1) > half_range;
+      before = u;
+    }
+  }
+}
 
 /// Aggregate of an evaluation. Everything but the timings is independent of the thread count.
 struct Evaluation {
@@ -86,6 +113,26 @@ struct Evaluation {
     std::vector<double> all;
     for (const auto& t : trials) all.insert(all.end(), t.solve_times.begin(), t.solve_times.end());
     return quantile(all, q);
+  }
+  /// q-quantile of the steering rates of all steps of all trials [rad/s] (NaN without any).
+  double steering_rate_quantile(double q) const {
+    std::vector<double> all;
+    for (const auto& t : trials) {
+      all.insert(all.end(), t.steering_rates.begin(), t.steering_rates.end());
+    }
+    return quantile(all, q);
+  }
+  /// q-quantile of the jerks of all steps of all trials [m/s^3] (NaN without any).
+  double jerk_quantile(double q) const {
+    std::vector<double> all;
+    for (const auto& t : trials) all.insert(all.end(), t.jerks.begin(), t.jerks.end());
+    return quantile(all, q);
+  }
+  /// Bound-to-bound steering reversals over all trials.
+  long steering_reversals() const {
+    long s = 0;
+    for (const auto& t : trials) s += t.steering_reversals;
+    return s;
   }
   /// Total number of control steps.
   long steps() const {
@@ -143,6 +190,7 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
     rec.converged_steps =
         static_cast<int>(std::count(ep.statuses.begin(), ep.statuses.end(), Status::converged));
     rec.solve_times = std::move(ep.solve_times);
+    record_comfort(ep.inputs, settings, rec);
     if (options.progress) {
       std::lock_guard lock(progress_mutex);
       options.progress(++finished, options.trials);

@@ -27,6 +27,9 @@ inline void put_trial(ByteWriter& w, const TrialRecord& t) {
   w.put(t.decisions);
   w.put(t.z);
   w.put(t.solve_times);
+  w.put(t.steering_rates);
+  w.put(t.jerks);
+  w.put(t.steering_reversals);
 }
 
 inline TrialRecord get_trial(ByteReader& r) {
@@ -44,6 +47,9 @@ inline TrialRecord get_trial(ByteReader& r) {
   t.decisions = r.get<int>();
   t.z = r.vector();
   t.solve_times = r.doubles();
+  t.steering_rates = r.doubles();
+  t.jerks = r.doubles();
+  t.steering_reversals = r.get<int>();
   return t;
 }
 }  // namespace detail

@@ -3,11 +3,13 @@
 /// docs/solve_json.md).
 #pragma once
 
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/mpc/actuation.hpp"
 #include "hlmpc/mpc/decision_layout.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
 
@@ -17,6 +19,7 @@ namespace hlmpc::io {
 template <VehicleModel M>
 struct JsonInstance {
   MpcInstance<M> instance;            ///< x0, u_prev, t, x_goal and the tracking term
+  MpcSettings<M> settings;            ///< the MPC's settings, with the instance's actuation
   std::optional<std::string> solver;  ///< "structured", "slsqp", ... when given
   std::optional<double> tolerance;    ///< solver tolerance when given
   std::optional<int> max_iterations;  ///< iteration cap when given
@@ -41,6 +44,58 @@ Eigen::Matrix<double, N, 1> read_vector(const nlohmann::json& j, const std::stri
   }
   return out;
 }
+
+// `base` with the instance's "mpc" ("paper" or "rate-limited") and its "input_rate_lower" /
+// "input_rate_upper" (2 numbers each, null for no limit) applied, validated.
+template <VehicleModel M>
+MpcSettings<M> read_actuation(const nlohmann::json& j, MpcSettings<M> base,
+                              const std::string& where) {
+  if (j.contains("mpc")) {
+    if (!j["mpc"].is_string()) {
+      throw invalid_argument(where + "mpc = " + j["mpc"].dump() +
+                             ": expected \"paper\" or \"rate-limited\"");
+    }
+    const std::string name = j["mpc"].get<std::string>();
+    const Actuation a = [&] {
+      try {
+        return actuation_from_name(name);
+      } catch (const invalid_argument& e) {
+        throw invalid_argument(where + e.what());
+      }
+    }();
+    if constexpr (M::nu == 2) {
+      base = with_actuation(base, a);
+    } else if (a != Actuation::paper) {
+      throw invalid_argument(where + "mpc = \"" + name + "\": needs a two-input model");
+    }
+  }
+  const auto rates = [&](const char* key, Input<M>& bound, double unlimited) {
+    if (!j.contains(key)) return;
+    const auto& v = j[key];
+    if (!v.is_array() || static_cast<int>(v.size()) != M::nu) {
+      throw invalid_argument(where + key + " = " + v.dump() + ": expected an array of " +
+                             std::to_string(M::nu) + " numbers (null: no limit)");
+    }
+    for (int i = 0; i < M::nu; ++i) {
+      if (v[i].is_null()) {
+        bound(i) = unlimited;
+      } else if (v[i].is_number()) {
+        bound(i) = v[i].template get<double>();
+      } else {
+        throw invalid_argument(where + key + "[" + std::to_string(i) + "] = " + v[i].dump() +
+                               ": expected a number or null");
+      }
+    }
+  };
+  rates("input_rate_lower", base.input_rate_lower, -std::numeric_limits<double>::infinity());
+  rates("input_rate_upper", base.input_rate_upper, std::numeric_limits<double>::infinity());
+  try {
+    base.validate();
+  } catch (const invalid_argument& e) {
+    throw invalid_argument(where + e.what());
+  }
+  return base;
+}
 }  // namespace detail
 
 /// Reads one instance object; `where` prefixes error messages (e.g. "instance 3: "). Throws
@@ -50,8 +105,18 @@ JsonInstance<M> read_instance(const nlohmann::json& j, const MpcSettings<M>& set
                               const std::string& where = "") {
   if (!j.is_object())
     throw invalid_argument(where + "instance = " + j.dump() + ": expected an object");
-  static const char* known[] = {"x0",     "u_prev", "t",         "x_goal",        "z",
-                                "layout", "solver", "tolerance", "max_iterations"};
+  static const char* known[] = {"x0",
+                                "u_prev",
+                                "t",
+                                "x_goal",
+                                "z",
+                                "layout",
+                                "solver",
+                                "tolerance",
+                                "max_iterations",
+                                "mpc",
+                                "input_rate_lower",
+                                "input_rate_upper"};
   for (const auto& item : j.items()) {
     bool ok = false;
     for (const char* k : known) ok = ok || item.key() == k;
@@ -94,6 +159,12 @@ JsonInstance<M> read_instance(const nlohmann::json& j, const MpcSettings<M>& set
       throw invalid_argument("layout = \"" + layout + "\": expected \"augmented\" or \"se3\"");
     }
     in.validate();
+  } catch (const invalid_argument& e) {
+    throw invalid_argument(where + e.what());
+  }
+  out.settings = detail::read_actuation(j, settings, where);
+  try {
+    out.settings.require_reachable(in.u_prev);
   } catch (const invalid_argument& e) {
     throw invalid_argument(where + e.what());
   }

@@ -43,6 +43,27 @@ class MpcProblem {
   /// Horizon N.
   int horizon() const { return settings_.horizon; }
 
+  /// Throws hlmpc::invalid_argument when the instance has a bad entry (MpcInstance::validate) or
+  /// its u_prev leaves no feasible first input (MpcSettings::require_reachable).
+  void validate(const MpcInstance<M>& in) const {
+    in.validate();
+    settings_.require_reachable(in.u_prev);
+  }
+
+  /// Largest violation of the input-rate bounds by inputs u (nu x N) after `u_prev` [input unit/s]
+  /// (0 when none is violated).
+  template <class U>
+  double max_rate_violation(const U& u, const Input<M>& u_prev) const {
+    double v = 0.0;
+    for (int k = 0; k < settings_.horizon; ++k) {
+      const Input<M> rate =
+          (Input<M>(u.col(k)) - (k == 0 ? u_prev : Input<M>(u.col(k - 1)))) / settings_.dt;
+      v = std::max({v, (rate - settings_.input_rate_upper).maxCoeff(),
+                    (settings_.input_rate_lower - rate).maxCoeff()});
+    }
+    return v;
+  }
+
   /// Diagonal of the tracking weight at stage k of an instance (zero at the terminal stage N).
   State<M> tracking_weight(const MpcInstance<M>& in, int k) const {
     if (k >= settings_.horizon) return State<M>::Zero();

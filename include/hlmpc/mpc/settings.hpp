@@ -24,6 +24,11 @@ struct MpcSettings {
   Input<M> input_rate_weight = Input<M>::Constant(0.1);  ///< Q_du (diagonal), on u_k - u_{k-1}
   Input<M> input_lower = default_input_lower();          ///< lower input bounds
   Input<M> input_upper = default_input_upper();          ///< upper input bounds
+  /// Lower bounds on the input rate (u_k - u_{k-1}) / dt [input unit/s], for k = 0 too (against
+  /// u_prev); hard constraints. -infinity (the default, the paper's MPC): no limit.
+  Input<M> input_rate_lower = Input<M>::Constant(-std::numeric_limits<double>::infinity());
+  /// Upper bounds on the input rate [input unit/s]; +infinity (the default): no limit.
+  Input<M> input_rate_upper = Input<M>::Constant(std::numeric_limits<double>::infinity());
   double lateral_min = -4.0;  ///< p_y,min, road bound on the lateral position [m], stages 1..N
   double lateral_max = 4.0;   ///< p_y,max [m]
   double road_penalty = 1e5;  ///< exact L1 penalty per metre of road-bound violation per stage
@@ -43,12 +48,60 @@ struct MpcSettings {
                       ("input_upper[" + std::to_string(i) + "]").c_str(), input_upper(i),
                       "must be finite and above input_lower");
     }
+    for (int i = 0; i < M::nu; ++i) {
+      // Holding the input must be feasible, so that every state has a feasible plan, and an
+      // interior point has an interior: 0 strictly inside the rate range.
+      detail::require(input_rate_lower(i) < 0,
+                      ("input_rate_lower[" + std::to_string(i) + "]").c_str(), input_rate_lower(i),
+                      "must be negative (or -inf: no limit)");
+      detail::require(input_rate_upper(i) > 0,
+                      ("input_rate_upper[" + std::to_string(i) + "]").c_str(), input_rate_upper(i),
+                      "must be positive (or +inf: no limit)");
+    }
     detail::require(std::isfinite(lateral_min), "lateral_min", lateral_min, "must be finite");
     detail::require(std::isfinite(lateral_max) && lateral_max > lateral_min, "lateral_max",
                     lateral_max, "must be finite and above lateral_min");
     detail::require(std::isfinite(road_penalty) && road_penalty > 0, "road_penalty", road_penalty,
                     "must be positive");
     detail::require(std::isfinite(gamma) && gamma > 0, "gamma", gamma, "must be positive");
+  }
+
+  /// Whether any input rate is limited (a finite rate bound).
+  bool has_input_rate_bounds() const {
+    return (input_rate_lower.array() > -std::numeric_limits<double>::infinity()).any() ||
+           (input_rate_upper.array() < std::numeric_limits<double>::infinity()).any();
+  }
+
+  /// The bounds u_k may take after the input `before` (u_{k-1}, or u_prev at k = 0): the input
+  /// bounds intersected with the rate bounds. Empty (lower > upper) only when `before` lies
+  /// outside the input bounds, further than one stage of the rate bounds can recover.
+  Input<M> reachable_lower(const Input<M>& before) const {
+    return input_lower.cwiseMax(before + dt * input_rate_lower);
+  }
+  /// See reachable_lower().
+  Input<M> reachable_upper(const Input<M>& before) const {
+    return input_upper.cwiseMin(before + dt * input_rate_upper);
+  }
+  /// `u` projected into the bounds it may take after `before`: into the input bounds alone when
+  /// no rate is limited.
+  Input<M> project_input(const Input<M>& u, const Input<M>& before) const {
+    return u.cwiseMax(reachable_lower(before)).cwiseMin(reachable_upper(before));
+  }
+
+  /// Throws hlmpc::invalid_argument when the first input cannot satisfy both its bounds and its
+  /// rate bounds from `u_prev` (possible only for a u_prev outside the input bounds).
+  void require_reachable(const Input<M>& u_prev) const {
+    const Input<M> lo = reachable_lower(u_prev), hi = reachable_upper(u_prev);
+    for (int i = 0; i < M::nu; ++i) {
+      if (!(lo(i) <= hi(i))) {
+        throw invalid_argument("u_prev[" + std::to_string(i) + "] = " + std::to_string(u_prev(i)) +
+                               ": the input bounds [" + std::to_string(input_lower(i)) + ", " +
+                               std::to_string(input_upper(i)) +
+                               "] cannot be reached in one stage at the input-rate bounds [" +
+                               std::to_string(input_rate_lower(i)) + ", " +
+                               std::to_string(input_rate_upper(i)) + "]/s");
+      }
+    }
   }
 
  private:

@@ -104,12 +104,14 @@ class ActiveSetSolver {
   using Uv = typename Stage::Uv;
   using Bound = detail::Bound;
   using Road = detail::Road;
+  using Qp = detail::ActiveSetQp<M>;
 
   const MpcSettings<M>& ms() const { return problem_.settings(); }
   const MpcInstance<M>& in() const { return *record_.instance; }
   int horizon() const { return problem_.horizon(); }
   bool solve_qp(double regularisation) {
-    return qp_.solve(ms(), stages_, {hessian_scale_, kkt_scale_, exact_}, regularisation);
+    return qp_.solve(ms(), in().u_prev, stages_, {hessian_scale_, kkt_scale_, exact_},
+                     regularisation);
   }
 
   static StructuredSolverSettings cold_settings(const Settings& s) {
@@ -149,6 +151,9 @@ class ActiveSetSolver {
         if (k + 1 < n) {
           s.u = t.u;
           s.bound = t.bound;
+          s.rate = t.rate;
+          s.rate_eta = t.rate_eta;
+          s.rate_stiffness = t.rate_stiffness;
         }
       }
     }
@@ -173,6 +178,7 @@ class ActiveSetSolver {
         }
       }
     }
+    if (ms().has_input_rate_bounds()) project_rates(warm);
     stages_[0].x = in().x0;
     for (int k = 0; k < n; ++k) {
       stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
@@ -192,6 +198,27 @@ class ActiveSetSolver {
     }
     stages_[0].road = Road::inside;
     stages_[0].eta = 0;
+  }
+
+  // The start's inputs projected, stage by stage, into the rate bounds after the projected input
+  // before; an input moved off its bound is freed. A cold start holds no rate bound yet: holding
+  // those a seed comes near made cold solves slower (the primal method then releases most).
+  void project_rates(bool warm) {
+    const int n = horizon();
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      const Uv before = k == 0 ? in().u_prev : stages_[k - 1].u;
+      const Uv u = ms().project_input(s.u, before);
+      for (int i = 0; i < nu; ++i) {
+        if (u(i) != s.u(i)) s.bound[i] = Bound::free;
+        if (!warm) {
+          s.rate[i] = Bound::free;
+          s.rate_eta(i) = 0;
+          s.rate_stiffness(i) = 0;
+        }
+      }
+      s.u = u;
+    }
   }
 
   // ---------------------------------------------------------------- main loop
@@ -286,8 +313,10 @@ class ActiveSetSolver {
   void cost_derivatives() {
     detail::stage_cost_derivatives(ms(), in(), stages_);
     hessian_scale_ = 1.0;
-    for (const Stage& s : stages_) {
+    for (Stage& s : stages_) {
       hessian_scale_ = std::max({hessian_scale_, s.hxx.maxCoeff(), s.huu.maxCoeff()});
+      s.huu_cost = s.huu;
+      s.hvv_cost = s.hvv;
     }
   }
 
@@ -322,15 +351,28 @@ class ActiveSetSolver {
     Xv lam_x = stages_[n].gx_cost;
     lam_x(iy) += road_multiplier(stages_[n]);
     Uv lam_v = Uv::Zero();
+    const bool rates = ms().has_input_rate_bounds();
     for (int k = n - 1; k >= 0; --k) {
       Stage& s = stages_[k];
       s.costate = lam_x;
-      const Uv g = s.gu_cost + s.b.transpose() * lam_x + lam_v;
+      Uv g = s.gu_cost + s.b.transpose() * lam_x + lam_v;
+      if (rates) {
+        // The rate bound of stage k acts on u_k (+) and that of stage k + 1 on u_k (-).
+        for (int i = 0; i < nu; ++i) {
+          const double own = Qp::rate_multiplier(ms(), in().u_prev, stages_, k, i);
+          const double next =
+              k + 1 < n ? Qp::rate_multiplier(ms(), in().u_prev, stages_, k + 1, i) : 0.0;
+          g(i) += own - next;
+          multipliers += std::abs(own);
+        }
+      }
       for (int i = 0; i < nu; ++i) {
-        if (s.u(i) <= ms().input_lower(i)) {
+        // A ramp at a rate bound ends on an input bound only to round-off.
+        const double on_bound = rates ? 1e-10 * (ms().input_upper(i) - ms().input_lower(i)) : 0.0;
+        if (s.u(i) <= ms().input_lower(i) + on_bound) {
           stationarity = std::max(stationarity, -g(i));
           multipliers += std::abs(g(i));
-        } else if (s.u(i) >= ms().input_upper(i)) {
+        } else if (s.u(i) >= ms().input_upper(i) - on_bound) {
           stationarity = std::max(stationarity, g(i));
           multipliers += std::abs(g(i));
         } else {
@@ -458,10 +500,27 @@ class ActiveSetSolver {
       s.x_trial = s.x;
       if (k < n) s.u_trial = s.u;
     }
-    const auto project = [&](int, const Uv& u) -> Uv {
-      return u.cwiseMax(ms().input_lower).cwiseMin(ms().input_upper);
+    const bool rates = ms().has_input_rate_bounds();
+    double step_length = 1.0;
+    const auto project = [&](int k, const Uv& u) -> Uv {
+      if (!rates) return u.cwiseMax(ms().input_lower).cwiseMin(ms().input_upper);
+      // A rate the QP holds moves to its bound linearly in the step length, and so meets it
+      // exactly at a full step, as a fixed input meets its bound.
+      const Stage& s = stages_[k];
+      const Uv before = k == 0 ? in().u_prev : Uv(stages_[k - 1].u_trial);
+      const Uv before_now = k == 0 ? in().u_prev : Uv(stages_[k - 1].u);
+      Uv held = u;
+      for (int i = 0; i < nu; ++i) {
+        if (s.rate[i] == Bound::free) continue;
+        const double rate =
+            s.rate[i] == Bound::upper ? ms().input_rate_upper(i) : ms().input_rate_lower(i);
+        const double w = s.u(i) - before_now(i);
+        held(i) = before(i) + w + step_length * (ms().dt * rate - w);
+      }
+      return ms().project_input(held, before);
     };
     return detail::backtracking(trial_merit(), slope, settings_.max_line_search, [&](double alpha) {
+      step_length = alpha;
       detail::feedback_rollout(problem_.model(), ms().dt, in().x0, alpha, stages_, project);
       return trial_merit();
     });
@@ -489,6 +548,9 @@ class ActiveSetSolver {
         s.bound[i] = s.u(i) == ms().input_lower(i)   ? Bound::lower
                      : s.u(i) == ms().input_upper(i) ? Bound::upper
                                                      : Bound::free;
+        s.rate[i] = Bound::free;
+        s.rate_eta(i) = 0;
+        s.rate_stiffness(i) = 0;
       }
     }
     stages_[n].x = r.x.col(n);

@@ -37,7 +37,8 @@ namespace detail {
 
 // The multiple-shooting NLP for IPOPT. Variables: [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N] then the
 // road slacks s_1..s_N. Constraints: x_{k+1} - f(x_k, u_k) = 0, p_y,k - s_k <= max, p_y,k + s_k
-// >= min. The Lagrangian Hessian's dynamics part comes from forward differences of the model's
+// >= min, and for each rate-limited input i, dt rate_lower <= u_k,i - u_{k-1},i <= dt rate_upper
+// (linear). The Lagrangian Hessian's dynamics part comes from forward differences of the model's
 // analytic Jacobians.
 template <VehicleModel M>
 class IpoptNlp : public Ipopt::TNLP {
@@ -47,7 +48,14 @@ class IpoptNlp : public Ipopt::TNLP {
   static constexpr int nx = M::nx, nu = M::nu, block = nx + nu;
 
   IpoptNlp(const MpcProblem<M>& problem, const MpcInstance<M>& in, const InputTrajectory<M>& u0)
-      : problem_(problem), in_(in), n_(problem.horizon()), start_(u0) {}
+      : problem_(problem), in_(in), n_(problem.horizon()), start_(u0) {
+    const auto& s = problem.settings();
+    for (int i = 0; i < nu; ++i) {
+      if (std::isfinite(s.input_rate_lower(i)) || std::isfinite(s.input_rate_upper(i))) {
+        rate_limited_.push_back(i);
+      }
+    }
+  }
 
   int u_index(int k) const { return k * block; }
   int x_index(int k) const { return (k - 1) * block + nu; }  // k = 1..N
@@ -57,8 +65,9 @@ class IpoptNlp : public Ipopt::TNLP {
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h,
                     IndexStyleEnum& style) override {
     n = num_vars();
-    m = n_ * nx + 2 * n_;
-    nnz_jac = n_ * (nx + nx * nu) + (n_ - 1) * nx * nx + 4 * n_;
+    const int rated = static_cast<int>(rate_limited_.size());
+    m = n_ * nx + 2 * n_ + n_ * rated;
+    nnz_jac = n_ * (nx + nx * nu) + (n_ - 1) * nx * nx + 4 * n_ + (2 * n_ - 1) * rated;
     nnz_h = nu * (nu + 1) / 2 + (n_ - 1) * block * (block + 1) / 2 + nx + (n_ - 1) * nu;
     style = C_STYLE;
     return true;
@@ -84,6 +93,14 @@ class IpoptNlp : public Ipopt::TNLP {
       gu[r] = s.lateral_max;
       gl[r + 1] = s.lateral_min;
       gu[r + 1] = 2e19;
+    }
+    for (int k = 0; k < n_; ++k) {
+      for (std::size_t q = 0; q < rate_limited_.size(); ++q) {
+        const int i = rate_limited_[q];
+        const Index r = rate_row(k, q);
+        gl[r] = std::isfinite(s.input_rate_lower(i)) ? s.dt * s.input_rate_lower(i) : -2e19;
+        gu[r] = std::isfinite(s.input_rate_upper(i)) ? s.dt * s.input_rate_upper(i) : 2e19;
+      }
     }
     (void)m;
     return true;
@@ -154,6 +171,13 @@ class IpoptNlp : public Ipopt::TNLP {
       g[r] = py - w[s_index(k)];
       g[r + 1] = py + w[s_index(k)];
     }
+    for (int k = 0; k < n_; ++k) {
+      const Input<M> before = k == 0 ? in_.u_prev : input(w, k - 1);
+      const Input<M> change = input(w, k) - before;
+      for (std::size_t q = 0; q < rate_limited_.size(); ++q) {
+        g[rate_row(k, q)] = change(rate_limited_[q]);
+      }
+    }
     return true;
   }
 
@@ -204,6 +228,28 @@ class IpoptNlp : public Ipopt::TNLP {
         } else {
           rows[e] = rr[q];
           cols[e] = cc[q];
+        }
+      }
+    }
+    for (int k = 0; k < n_; ++k) {
+      for (std::size_t q = 0; q < rate_limited_.size(); ++q) {
+        const int i = rate_limited_[q];
+        const Index r = rate_row(k, q);
+        if (values) {
+          values[e] = 1.0;
+        } else {
+          rows[e] = r;
+          cols[e] = u_index(k) + i;
+        }
+        ++e;
+        if (k >= 1) {
+          if (values) {
+            values[e] = -1.0;
+          } else {
+            rows[e] = r;
+            cols[e] = u_index(k - 1) + i;
+          }
+          ++e;
         }
       }
     }
@@ -275,6 +321,10 @@ class IpoptNlp : public Ipopt::TNLP {
 
  private:
   int var(int k, int i) const { return i < nx ? x_index(k) + i : u_index(k) + (i - nx); }
+  // Row of the rate constraint of stage k on the q-th rate-limited input.
+  Index rate_row(int k, std::size_t q) const {
+    return n_ * nx + 2 * n_ + k * static_cast<int>(rate_limited_.size()) + static_cast<int>(q);
+  }
 
   Eigen::Matrix<double, block, block> curvature(const State<M>& x, const Input<M>& u,
                                                 const State<M>& lambda) const {
@@ -289,6 +339,7 @@ class IpoptNlp : public Ipopt::TNLP {
   const MpcInstance<M>& in_;
   int n_;
   InputTrajectory<M> start_;
+  std::vector<int> rate_limited_;  // inputs with a finite rate bound
 };
 
 }  // namespace detail
@@ -339,7 +390,7 @@ class IpoptSolver {
 
   /// Solves one instance (see StructuredSolver::solve for the contract).
   const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold) {
-    instance.validate();
+    problem_.validate(instance);
     const auto t0 = std::chrono::steady_clock::now();
     const int n = problem_.horizon();
     InputTrajectory<M> u0 = InputTrajectory<M>::Zero(M::nu, n);

@@ -113,7 +113,7 @@ class NloptSolver {
 
   /// Solves one instance (see StructuredSolver::solve for the contract).
   const SolveResult<M>& solve(const MpcInstance<M>& instance, WarmStart start = WarmStart::cold) {
-    instance.validate();
+    problem_.validate(instance);
     const auto t0 = std::chrono::steady_clock::now();
     in_ = &instance;
     const int n = problem_.horizon();
@@ -127,6 +127,12 @@ class NloptSolver {
         uk = result_.u.col(k);
       }
       uk = uk.cwiseMax(set.input_lower).cwiseMin(set.input_upper);
+      if (set.has_input_rate_bounds()) {
+        const Input<M> before =
+            k == 0 ? instance.u_prev
+                   : Input<M>(Eigen::Map<const Input<M>>(u.data() + (k - 1) * M::nu));
+        uk = set.project_input(uk, before);
+      }
       for (int i = 0; i < M::nu; ++i) u[k * M::nu + i] = uk(i);
     }
     working_.assign(n + 1, false);
@@ -136,6 +142,19 @@ class NloptSolver {
     error_ = nullptr;
     const bool constrained_algorithm = supports_constraints(settings_.algorithm);
     penalty_in_objective_ = !constrained_algorithm;
+    if (set.has_input_rate_bounds() && !constrained_algorithm) {
+      throw invalid_argument(
+          "NLopt algorithm " + std::string(nlopt::algorithm_name(settings_.algorithm)) +
+          ": takes no constraints, so it cannot honour the input-rate bounds; use slsqp, mma or "
+          "ccsaq");
+    }
+    rate_rows_.clear();
+    for (int k = 0; k < n; ++k) {
+      for (int i = 0; i < M::nu; ++i) {
+        if (std::isfinite(set.input_rate_upper(i))) rate_rows_.push_back({k, i, 1.0});
+        if (std::isfinite(set.input_rate_lower(i))) rate_rows_.push_back({k, i, -1.0});
+      }
+    }
     try {
       for (int round = 0; round < settings_.max_working_set_rounds; ++round) {
         run(u, t0);
@@ -220,6 +239,10 @@ class NloptSolver {
     if (!stages.empty()) {
       const std::vector<double> tol(2 * stages.size(), 1e-9);
       opt.add_inequality_mconstraint(&NloptSolver::constraint_callback, this, tol);
+    }
+    if (!rate_rows_.empty()) {
+      const std::vector<double> tol(rate_rows_.size(), 1e-12);
+      opt.add_inequality_mconstraint(&NloptSolver::rate_constraint_callback, this, tol);
     }
     opt.set_ftol_rel(settings_.tolerance);
     opt.set_maxeval(settings_.max_iterations);
@@ -383,6 +406,29 @@ class NloptSolver {
     }
   }
 
+  // The input-rate constraints, sign (u_k,i - u_{k-1},i - dt bound) <= 0 for each bounded side
+  // (linear in the inputs).
+  void rate_constraints(unsigned m, double* result, const double* v, double* grad) const {
+    const auto& set = problem_.settings();
+    const int nv = problem_.horizon() * M::nu + static_cast<int>(slack_stage_.size());
+    if (grad) std::fill(grad, grad + static_cast<std::size_t>(m) * nv, 0.0);
+    for (std::size_t r = 0; r < rate_rows_.size(); ++r) {
+      const auto [k, i, sign] = rate_rows_[r];
+      const double before = k == 0 ? in_->u_prev(i) : v[(k - 1) * M::nu + i];
+      const double bound = sign > 0 ? set.input_rate_upper(i) : set.input_rate_lower(i);
+      result[r] = sign * (v[k * M::nu + i] - before - set.dt * bound);
+      if (grad) {
+        grad[r * nv + k * M::nu + i] = sign;
+        if (k > 0) grad[r * nv + (k - 1) * M::nu + i] = -sign;
+      }
+    }
+  }
+
+  static void rate_constraint_callback(unsigned m, double* result, unsigned, const double* v,
+                                       double* grad, void* data) {
+    static_cast<const NloptSolver*>(data)->rate_constraints(m, result, v, grad);
+  }
+
   static double objective_callback(unsigned, const double* v, double* grad, void* data) {
     auto* self = static_cast<NloptSolver*>(data);
     try {
@@ -448,6 +494,11 @@ class NloptSolver {
   std::vector<InputJacobian<M>> b_;
   std::vector<bool> working_;
   std::vector<int> slack_stage_;
+  struct RateRow {
+    int stage, input;
+    double sign;  // +1: the upper bound, -1: the lower one
+  };
+  std::vector<RateRow> rate_rows_;
   const MpcInstance<M>* in_ = nullptr;
   std::exception_ptr error_;
   double scale_ = 1.0;

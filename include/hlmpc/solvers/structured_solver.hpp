@@ -96,7 +96,8 @@ class StructuredSolver {
   const MpcInstance<M>& in() const { return *record_.instance; }
   int horizon() const { return problem_.horizon(); }
   // The step algebra on this solver's stages.
-  detail::InteriorPointStep<M> step() { return {ms(), stages_}; }
+  detail::InteriorPointStep<M> step() { return {ms(), in().u_prev, stages_}; }
+  bool rates() const { return ms().has_input_rate_bounds(); }
 
   // ---------------------------------------------------------------- start point
   void initialise(WarmStart start) {
@@ -115,6 +116,8 @@ class StructuredSolver {
           s.u = t.u;
           s.lam_lo = t.lam_lo;
           s.lam_hi = t.lam_hi;
+          s.mu_lo = t.mu_lo;
+          s.mu_hi = t.mu_hi;
         }
       }
     }
@@ -131,6 +134,13 @@ class StructuredSolver {
         }
       }
       u = u.cwiseMax(ms().input_lower + margin).cwiseMin(ms().input_upper - margin);
+      if (rates()) {
+        const Uv before = k == 0 ? in().u_prev : Uv(stages_[k - 1].u);
+        // A cold start moves from u_prev towards its inputs at half the rate bounds, so that it
+        // starts central in the rate bounds too (not on them, after a u_prev far from zero).
+        if (!warm) u = half_rate_towards(u, before);
+        u = strictly_reachable(u, before, margin);
+      }
     }
     stages_[0].x = in().x0;
     for (int k = 0; k < n; ++k) {
@@ -153,6 +163,14 @@ class StructuredSolver {
           s.lam_lo = mu0 * s.d_lo.cwiseInverse();
           s.lam_hi = mu0 * s.d_hi.cwiseInverse();
         }
+        if (rates()) {
+          detail::InteriorPointStep<M>::rate_distances(
+              ms(), s.u, k == 0 ? in().u_prev : Uv(stages_[k - 1].u), s.r_lo, s.r_hi);
+          // An unbounded side (infinite distance) keeps a zero dual.
+          const Uv lo = mu0 * s.r_lo.cwiseInverse(), hi = mu0 * s.r_hi.cwiseInverse();
+          s.mu_lo = warm ? s.mu_lo.cwiseMax(lo) : lo;
+          s.mu_hi = warm ? s.mu_hi.cwiseMax(hi) : hi;
+        }
       }
       if (k >= 1) {
         const double py = s.x(iy);
@@ -172,6 +190,38 @@ class StructuredSolver {
         s.eta = s.eta.cwiseMin(0.5 * ms().road_penalty);
       }
     }
+  }
+
+  // Input u, moved no further from `before` than half the (bounded) rate bounds allow.
+  Uv half_rate_towards(const Uv& u, const Uv& before) const {
+    Uv out = u;
+    for (int i = 0; i < nu; ++i) {
+      if (std::isfinite(ms().input_rate_lower(i))) {
+        out(i) = std::max(out(i), before(i) + 0.5 * ms().dt * ms().input_rate_lower(i));
+      }
+      if (std::isfinite(ms().input_rate_upper(i))) {
+        out(i) = std::min(out(i), before(i) + 0.5 * ms().dt * ms().input_rate_upper(i));
+      }
+    }
+    return out;
+  }
+
+  // Input u moved strictly inside the rate bounds after `before` (by the input bounds' margin, or
+  // 1e-4 of the rate range per stage if that is smaller), and kept inside the input bounds'.
+  Uv strictly_reachable(const Uv& u, const Uv& before, const Uv& margin) const {
+    Uv out = u;
+    for (int i = 0; i < nu; ++i) {
+      const double lo_rate = before(i) + ms().dt * ms().input_rate_lower(i);
+      const double hi_rate = before(i) + ms().dt * ms().input_rate_upper(i);
+      const double room = std::isfinite(hi_rate - lo_rate) ? 1e-4 * (hi_rate - lo_rate) : margin(i);
+      const double lo =
+          std::max(ms().input_lower(i) + margin(i), lo_rate + std::min(room, margin(i)));
+      const double hi =
+          std::min(ms().input_upper(i) - margin(i), hi_rate - std::min(room, margin(i)));
+      // Empty only for a u_prev outside the input bounds that one stage barely reaches back.
+      out(i) = lo <= hi ? std::clamp(u(i), lo, hi) : 0.5 * (lo + hi);
+    }
+    return out;
   }
 
   // Largest reduced cost gradient |dJ/du| at the start point, times the mean input range.
@@ -254,10 +304,27 @@ class StructuredSolver {
     Xv lam_x = stages_[n].gx_cost;
     lam_x(iy) += stages_[n].eta(0) - stages_[n].eta(2);
     Uv lam_v = Uv::Zero();
+    const bool with_rates = rates();
     for (int k = n - 1; k >= 0; --k) {
       Stage& s = stages_[k];
       s.costate = lam_x;
-      const Uv gu = s.gu_cost - s.lam_lo + s.lam_hi + s.b.transpose() * lam_x + lam_v;
+      Uv gu = s.gu_cost - s.lam_lo + s.lam_hi + s.b.transpose() * lam_x + lam_v;
+      if (with_rates) {
+        // The rate bounds of stage k on u_k; those of stage k + 1 arrive through lam_v.
+        gu += s.mu_hi - s.mu_lo;
+        for (int i = 0; i < nu; ++i) {
+          if (std::isfinite(ms().input_rate_lower(i))) {
+            complementarity = std::max(complementarity, s.mu_lo(i) * s.r_lo(i));
+            multipliers += s.mu_lo(i);
+            ++count;
+          }
+          if (std::isfinite(ms().input_rate_upper(i))) {
+            complementarity = std::max(complementarity, s.mu_hi(i) * s.r_hi(i));
+            multipliers += s.mu_hi(i);
+            ++count;
+          }
+        }
+      }
       stationarity = std::max(stationarity, gu.cwiseAbs().maxCoeff());
       defect = std::max(defect, s.c.cwiseAbs().maxCoeff());
       complementarity = std::max({complementarity, s.lam_lo.cwiseProduct(s.d_lo).maxCoeff(),
@@ -276,6 +343,7 @@ class StructuredSolver {
         gx(iy) += s.eta(0) - s.eta(2);
         lam_x = gx + s.a.transpose() * lam_x;
         lam_v = s.gv_cost;
+        if (with_rates) lam_v += s.mu_lo - s.mu_hi;
       }
     }
     const double scale = std::max(100.0, multipliers / std::max(count, 1)) / 100.0;
@@ -377,16 +445,24 @@ class StructuredSolver {
       s.aff_dlam_hi = s.dlam_hi;
       s.aff_de = s.de;
       s.aff_deta = s.deta;
+      s.aff_dr_lo = s.dr_lo;
+      s.aff_dr_hi = s.dr_hi;
+      s.aff_dmu_lo = s.dmu_lo;
+      s.aff_dmu_hi = s.dmu_hi;
     }
     // Corrector: centred targets with the second-order term.
     const double second_order = corrector ? 1.0 : 0.0;
     const auto tau_u = [&](int k, int side) {
       const Stage& s = stages_[k];
-      return side == 0
-                 ? (Uv::Constant(target) - second_order * s.aff_dd_lo.cwiseProduct(s.aff_dlam_lo))
-                       .eval()
-                 : (Uv::Constant(target) - second_order * s.aff_dd_hi.cwiseProduct(s.aff_dlam_hi))
-                       .eval();
+      const Uv& dd = side == 0   ? s.aff_dd_lo
+                     : side == 1 ? s.aff_dd_hi
+                     : side == 2 ? s.aff_dr_lo
+                                 : s.aff_dr_hi;
+      const Uv& dl = side == 0   ? s.aff_dlam_lo
+                     : side == 1 ? s.aff_dlam_hi
+                     : side == 2 ? s.aff_dmu_lo
+                                 : s.aff_dmu_hi;
+      return (Uv::Constant(target) - second_order * dd.cwiseProduct(dl)).eval();
     };
     const auto tau_s = [&](int k) {
       const Stage& s = stages_[k];
@@ -410,6 +486,13 @@ class StructuredSolver {
 
   double hessian_scale() const {
     double m = 1.0;
+    if (rates()) {
+      // The rate barriers' curvature (up to 1e12 on a chain of active rate bounds) would make
+      // every regularisation a gradient step: the cost's own curvature sets the scale.
+      m = std::max(m, 2.0 * (ms().input_weight + ms().input_rate_weight).maxCoeff());
+      for (const Stage& s : stages_) m = std::max(m, s.hxx.maxCoeff());
+      return m;
+    }
     for (const Stage& s : stages_) m = std::max({m, s.hx.maxCoeff(), s.huu.maxCoeff()});
     return m;
   }
@@ -428,6 +511,10 @@ class StructuredSolver {
         const double product =
             ((s.u_trial - set.input_lower).array() * (set.input_upper - s.u_trial).array()).prod();
         value -= mu * std::log(product);
+        if (rates() && !add_rate_barrier(value, mu, s.u_trial,
+                                         k == 0 ? in().u_prev : Uv(stages_[k - 1].u_trial))) {
+          return std::numeric_limits<double>::infinity();
+        }
       }
       if (k >= 1) {
         Soft e;
@@ -438,6 +525,40 @@ class StructuredSolver {
     return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
   }
 
+  // Subtracts mu times the logarithms of the bounded rate sides' distances of input u after
+  // `before` from `value`; false when one is not positive (outside the bounds).
+  bool add_rate_barrier(double& value, double mu, const Uv& u, const Uv& before) const {
+    Uv r_lo, r_hi;
+    detail::InteriorPointStep<M>::rate_distances(ms(), u, before, r_lo, r_hi);
+    for (int i = 0; i < nu; ++i) {
+      if (std::isfinite(ms().input_rate_lower(i))) {
+        if (!(r_lo(i) > 0)) return false;
+        value -= mu * std::log(r_lo(i));
+      }
+      if (std::isfinite(ms().input_rate_upper(i))) {
+        if (!(r_hi(i) > 0)) return false;
+        value -= mu * std::log(r_hi(i));
+      }
+    }
+    return true;
+  }
+
+  // Narrows a trial input's bounds [lo, hi] at stage k to the fraction-to-boundary region of the
+  // bounded rate sides, after the trial's input before (the input bounds win where they part).
+  void keep_rates(int k, double keep, Uv& lo, Uv& hi) const {
+    const Stage& s = stages_[k];
+    const Uv before = k == 0 ? in().u_prev : Uv(stages_[k - 1].u_trial);
+    for (int i = 0; i < nu; ++i) {
+      if (std::isfinite(ms().input_rate_lower(i))) {
+        lo(i) = std::max(lo(i), before(i) + ms().dt * ms().input_rate_lower(i) + keep * s.r_lo(i));
+      }
+      if (std::isfinite(ms().input_rate_upper(i))) {
+        hi(i) = std::min(hi(i), before(i) + ms().dt * ms().input_rate_upper(i) - keep * s.r_hi(i));
+      }
+      if (lo(i) > hi(i)) lo(i) = hi(i);
+    }
+  }
+
   // Nonlinear forward pass (as in DDP), so every iterate satisfies the dynamics exactly; the
   // inputs and slacks stay within the fraction-to-boundary of their bounds.
   void trial_rollout(double alpha, double fraction) {
@@ -446,8 +567,10 @@ class StructuredSolver {
     detail::feedback_rollout(problem_.model(), ms().dt, in().x0, alpha, stages_,
                              [&](int k, const Uv& u) -> Uv {
                                const Stage& s = stages_[k];
-                               return u.cwiseMax(ms().input_lower + keep * s.d_lo)
-                                   .cwiseMin(ms().input_upper - keep * s.d_hi);
+                               Uv lo = ms().input_lower + keep * s.d_lo;
+                               Uv hi = ms().input_upper - keep * s.d_hi;
+                               if (rates()) keep_rates(k, keep, lo, hi);
+                               return u.cwiseMax(lo).cwiseMin(hi);
                              });
     for (int k = 1; k <= n; ++k) {
       Stage& s = stages_[k];
@@ -461,6 +584,18 @@ class StructuredSolver {
       s.s_lo_trial =
           std::max({lo, keep * s.s_lo, ms().lateral_min - s.x_trial(iy) + keep * s.e(2)});
     }
+  }
+
+  // Largest step in (0, 1] that keeps the rate distances above (1 - fraction) of their values,
+  // along the linear step.
+  double rate_step_limit(double fraction) const {
+    double alpha = 1.0;
+    for (int k = 0; k < horizon(); ++k) {
+      const Stage& s = stages_[k];
+      alpha = detail::InteriorPointStep<M>::max_step(s.r_lo, s.dr_lo, fraction, alpha);
+      alpha = detail::InteriorPointStep<M>::max_step(s.r_hi, s.dr_hi, fraction, alpha);
+    }
+    return alpha;
   }
 
   // Backtracking on the barrier objective along the nonlinear forward pass (Armijo, with an
@@ -479,17 +614,24 @@ class StructuredSolver {
         slope +=
             s.gu_cost.dot(s.du) + s.gv_cost.dot(k == 0 ? Uv::Zero().eval() : stages_[k - 1].du);
         slope -= mu * (s.dd_lo.cwiseQuotient(s.d_lo).sum() + s.dd_hi.cwiseQuotient(s.d_hi).sum());
+        if (rates()) {
+          slope -= mu * (s.dr_lo.cwiseQuotient(s.r_lo).sum() + s.dr_hi.cwiseQuotient(s.r_hi).sum());
+        }
       }
       if (k >= 1) {
         slope += ms().road_penalty * (s.ds_hi + s.ds_lo) - mu * s.de.cwiseQuotient(s.e).sum();
       }
     }
     phi0 = trial_objective(mu);
-    const double alpha =
-        detail::backtracking(phi0, slope, settings_.max_line_search, [&](double a) {
-          trial_rollout(a, fraction);
-          return trial_objective(mu);
-        });
+    // The rate bounds chain the inputs, so a projection of each input into its window after the
+    // trial's input before distorts the step: the search starts at the rate bounds' own
+    // fraction-to-boundary step instead.
+    const double longest = rates() ? rate_step_limit(fraction) : 1.0;
+    const double alpha = longest * detail::backtracking(phi0, longest * slope,
+                                                        settings_.max_line_search, [&](double a) {
+                                                          trial_rollout(longest * a, fraction);
+                                                          return trial_objective(mu);
+                                                        });
     if (alpha > 0) return alpha;
     // No decrease: keep the current iterate (the caller sees a zero step).
     for (Stage& s : stages_) {

@@ -1,7 +1,7 @@
 /// @file
 /// The QP of one SQP step of the active-set solver, solved exactly: a primal active-set method on
-/// the input bounds and the road bounds' exact penalty, each iteration one Riccati recursion with
-/// the active input bounds fixed.
+/// the input bounds, the input-rate bounds and the road bounds' exact penalty, each iteration one
+/// Riccati recursion with the active input bounds fixed.
 #pragma once
 
 #include <algorithm>
@@ -34,10 +34,17 @@ struct ActiveSetStage : RiccatiStage<M> {
   std::array<Bound, M::nu> bound{};
   Road road = Road::inside;
   double eta = 0;
+  // Held input-rate bounds of (u_k - u_{k-1}): lower, upper or free. A held one is an
+  // augmented-Lagrangian term with an uncapped multiplier estimate (a hard constraint, unlike a
+  // held road bound), of the given stiffness.
+  std::array<Bound, M::nu> rate{};
+  Uv rate_eta = Uv::Zero();
+  Uv rate_stiffness = Uv::Zero();
   // Cost gradient and diagonal state Hessian (the QP's, with the road terms, are qx and hx).
   Xv gx_cost = Xv::Zero();
   Uv gu_cost = Uv::Zero(), gv_cost = Uv::Zero();
   Xv hxx = Xv::Zero();
+  Uv huu_cost = Uv::Zero(), hvv_cost = Uv::Zero();  // the cost's input Hessians, before rate terms
   // QP step and the input-bound multipliers' sign test (the QP Lagrangian's input gradient).
   Xv dx = Xv::Zero();
   Uv du = Uv::Zero();
@@ -82,12 +89,40 @@ class ActiveSetQp {
 
   /// Solves the QP of the stages' current linearisation (their iterate, active set, cost terms
   /// and Jacobians) into their step; false when a reduced Hessian is not positive definite.
-  bool solve(const MpcSettings<M>& mpc, std::vector<Stage>& stages, const QpScales& scales,
-             double regularisation) {
-    Pass pass{
-        mpc,        stages, scales, relative_road_stiffness_ * scales.hessian, max_qp_iterations_,
-        recursions_};
+  /// `u_prev` is the input before stage 0, which the first input-rate bound is against.
+  bool solve(const MpcSettings<M>& mpc, const Input<M>& u_prev, std::vector<Stage>& stages,
+             const QpScales& scales, double regularisation) {
+    Pass pass{mpc,
+              u_prev,
+              stages,
+              scales,
+              relative_road_stiffness_ * scales.hessian,
+              relative_road_stiffness_,
+              mpc.has_input_rate_bounds(),
+              max_qp_iterations_,
+              recursions_};
     return pass.solve_qp(regularisation);
+  }
+
+  /// Multiplier of the input-rate bound of input i at stage k at the iterate, signed as the
+  /// bound's derivative in u_k (positive at an upper bound): the held bound's estimate when the
+  /// iterate is on it, else 0.
+  static double rate_multiplier(const MpcSettings<M>& mpc, const Input<M>& u_prev,
+                                const std::vector<Stage>& stages, int k, int i) {
+    const Stage& s = stages[k];
+    if (s.rate[i] == Bound::free) return 0.0;
+    const double before = k == 0 ? u_prev(i) : stages[k - 1].u(i);
+    const double w = s.u(i) - before;
+    const bool upper = s.rate[i] == Bound::upper;
+    const double bound = mpc.dt * (upper ? mpc.input_rate_upper(i) : mpc.input_rate_lower(i));
+    // A step shorter than 1 leaves the iterate near, not on, the bound it holds (1e-5 of the
+    // rate range per stage, or of the one finite bound).
+    const double range = std::isfinite(mpc.input_rate_lower(i) + mpc.input_rate_upper(i))
+                             ? mpc.input_rate_upper(i) - mpc.input_rate_lower(i)
+                             : std::abs(upper ? mpc.input_rate_upper(i) : mpc.input_rate_lower(i));
+    const double band = 1e-5 * mpc.dt * range;
+    if (std::abs(w - bound) > band) return 0.0;
+    return upper ? s.rate_eta(i) : -s.rate_eta(i);
   }
 
  private:
@@ -102,9 +137,12 @@ class ActiveSetQp {
   // One QP solve: what it reads and writes, and the active-set method on it.
   struct Pass {
     const MpcSettings<M>& mpc;
+    const Uv& u_prev;
     std::vector<Stage>& stages;
     QpScales scales;
-    double stiffness;  // of a held road bound [cost per m^2]
+    double stiffness;           // of a held road bound [cost per m^2]
+    double relative_stiffness;  // of a held rate bound, relative to its input's curvature
+    bool rates;                 // some input rate is bounded
     int max_iterations;
     int& recursions;
 
@@ -116,6 +154,97 @@ class ActiveSetQp {
     };
 
     static constexpr double road_tolerance = 1e-9;  // [m]
+    static constexpr double rate_tolerance = 1e-9;  // [input unit per stage]
+
+    // Input i before stage k at the QP's current point (u_prev before stage 0), and the rate
+    // bound of a side, per stage.
+    double before_qp(int k, int i) const {
+      return k == 0 ? u_prev(i) : stages[k - 1].u(i) + stages[k - 1].du_qp(i);
+    }
+    double rate_bound(Bound side, int i) const {
+      return mpc.dt * (side == Bound::upper ? mpc.input_rate_upper(i) : mpc.input_rate_lower(i));
+    }
+    // Stiffness of rate bound i of stage k, held from now on: relative to its input's curvature in
+    // the last recursion, which dwarfs the cost Hessian's scale where the input steers a long
+    // horizon; without the held rate terms of this stage and the next (which reach u_k through
+    // the next stage's v-block), or the stiffnesses would compound along a chain of held bounds.
+    double rate_stiffness(int k, int i) const {
+      const Stage& s = stages[k];
+      const double next = k + 1 < mpc.horizon ? stages[k + 1].rate_stiffness(i) : 0.0;
+      return relative_stiffness *
+             std::max(scales.hessian, s.quu(i, i) - s.rate_stiffness(i) - next);
+    }
+
+    // The held rate bounds' augmented-Lagrangian terms on u_k and u_{k-1}: the rate term's
+    // structure, (u_k - u_{k-1})^2, which the recursion's v-blocks already carry.
+    void rate_terms() {
+      const int n = mpc.horizon;
+      for (int k = 0; k < n; ++k) {
+        Stage& s = stages[k];
+        s.huu = s.huu_cost;
+        s.hvv = s.hvv_cost;
+        for (int i = 0; i < nu; ++i) {
+          if (s.rate[i] == Bound::free) continue;
+          const double before = k == 0 ? u_prev(i) : stages[k - 1].u(i);
+          const double sign = s.rate[i] == Bound::upper ? 1.0 : -1.0;
+          const double w = s.rate_stiffness(i);
+          const double g = sign * s.rate_eta(i) + w * (s.u(i) - before - rate_bound(s.rate[i], i));
+          s.qu(i) += g;
+          s.huu(i) += w;
+          if (k > 0) {
+            s.qv(i) -= g;
+            s.hvv(i) += w;
+          }
+        }
+      }
+    }
+
+    // Held rate bounds after a full QP step: released when the multiplier turns negative, else its
+    // estimate is updated. True when the set changed or a held bound is not met yet.
+    bool update_held_rates() {
+      const int n = mpc.horizon;
+      bool changed = false;
+      for (int k = 0; k < n; ++k) {
+        Stage& s = stages[k];
+        for (int i = 0; i < nu; ++i) {
+          if (s.rate[i] == Bound::free) continue;
+          const double w = s.u(i) + s.du(i) - before_qp(k, i);
+          const double past = w - rate_bound(s.rate[i], i);
+          const double outward = s.rate[i] == Bound::upper ? past : -past;
+          const double eta = s.rate_eta(i) + s.rate_stiffness(i) * outward;
+          if (eta < 0) {
+            s.rate[i] = Bound::free;
+            s.rate_eta(i) = 0;
+            s.rate_stiffness(i) = 0;
+            changed = true;
+          } else {
+            s.rate_eta(i) = eta;
+            changed = changed || std::abs(outward) > rate_tolerance;
+          }
+        }
+      }
+      return changed;
+    }
+
+    // Holds the free rate bounds that the QP's current point violates (a start point that the
+    // bounds' projection left outside them).
+    void hold_violated_rates() {
+      const int n = mpc.horizon;
+      for (int k = 0; k < n; ++k) {
+        Stage& s = stages[k];
+        for (int i = 0; i < nu; ++i) {
+          if (s.rate[i] != Bound::free) continue;
+          const double w = s.u(i) + s.du_qp(i) - before_qp(k, i);
+          const Bound side = w > rate_bound(Bound::upper, i) + rate_tolerance   ? Bound::upper
+                             : w < rate_bound(Bound::lower, i) - rate_tolerance ? Bound::lower
+                                                                                : Bound::free;
+          if (side == Bound::free) continue;
+          s.rate[i] = side;
+          s.rate_eta(i) = 0;
+          s.rate_stiffness(i) = rate_stiffness(k, i);
+        }
+      }
+    }
 
     // The QP's state gradient and Hessian diagonal: the cost's, plus the road terms of the active
     // set (a crossed bound costs rho per metre; a held one has an augmented-Lagrangian term).
@@ -278,9 +407,11 @@ class ActiveSetQp {
         stages[n].dx_qp = dx;
       }
       classify_free_roads();
+      if (rates) hold_violated_rates();
       bool released = false;
       for (int q = 0; q < max_iterations; ++q) {
         road_terms();
+        if (rates) rate_terms();
         ++recursions;
         if (!riccati(regularisation)) return false;
         forward();
@@ -288,6 +419,7 @@ class ActiveSetQp {
         // road stage meets a road bound.
         double t = 1.0;
         int block_k = -1, block_i = -1;  // block_i = -1: a road bound
+        Bound block_rate = Bound::free;  // the side of a blocking rate bound
         for (int k = 0; k < n; ++k) {
           const Stage& s = stages[k];
           for (int i = 0; i < nu; ++i) {
@@ -298,6 +430,23 @@ class ActiveSetQp {
               t = std::max(room / d, 0.0);
               block_k = k;
               block_i = i;
+            }
+          }
+        }
+        for (int k = 0; rates && k < n; ++k) {
+          const Stage& s = stages[k];
+          for (int i = 0; i < nu; ++i) {
+            if (s.rate[i] != Bound::free) continue;
+            const double d_before = k == 0 ? 0.0 : stages[k - 1].du(i) - stages[k - 1].du_qp(i);
+            const double d = s.du(i) - s.du_qp(i) - d_before;
+            const double w = s.u(i) + s.du_qp(i) - before_qp(k, i);
+            const double room =
+                d < 0 ? rate_bound(Bound::lower, i) - w : rate_bound(Bound::upper, i) - w;
+            if (d != 0 && room / d < t) {
+              t = std::max(room / d, 0.0);
+              block_k = k;
+              block_i = i;
+              block_rate = d < 0 ? Bound::lower : Bound::upper;
             }
           }
         }
@@ -319,6 +468,7 @@ class ActiveSetQp {
             t = std::max(room / d, 0.0);
             block_k = k;
             block_i = -1;
+            block_rate = Bound::free;
           }
         }
         if (block_k >= 0) {
@@ -328,7 +478,12 @@ class ActiveSetQp {
             s.dx_qp += t * (s.dx - s.dx_qp);
           }
           Stage& b = stages[block_k];
-          if (block_i >= 0) {
+          if (block_rate != Bound::free) {
+            b.rate[block_i] = block_rate;
+            b.rate_eta(block_i) = 0;
+            b.rate_stiffness(block_i) = 0;
+            b.rate_stiffness(block_i) = rate_stiffness(block_k, block_i);
+          } else if (block_i >= 0) {
             const double mid = 0.5 * (mpc.input_lower(block_i) + mpc.input_upper(block_i));
             b.bound[block_i] = b.u(block_i) + b.du_qp(block_i) < mid ? Bound::lower : Bound::upper;
             b.du_qp(block_i) = bound_step(b, block_i);
@@ -344,9 +499,10 @@ class ActiveSetQp {
           stages[k].dx_qp = stages[k].dx;
         }
         const bool roads = update_held_roads();
+        const bool held_rates = rates && update_held_rates();
         const bool inputs = release_inputs(!released);
         released = released || inputs;
-        if (!roads && !inputs) return true;
+        if (!roads && !held_rates && !inputs) return true;
       }
       // Cut short: the last step is still used; the forward pass projects it into the bounds.
       return true;

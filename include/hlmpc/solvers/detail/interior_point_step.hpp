@@ -32,6 +32,13 @@ struct InteriorPointStage : RiccatiStage<M> {
   Soft eta = Soft::Zero();
   Uv d_lo = Uv::Ones(), d_hi = Uv::Ones();
   Soft e = Soft::Ones();
+  // Input-rate bounds: distances r_lo = (u_k - u_{k-1}) - dt rate_lower, r_hi = dt rate_upper -
+  // (u_k - u_{k-1}) (+infinity for an unbounded side, whose dual stays 0), duals and step.
+  Uv r_lo = Uv::Ones(), r_hi = Uv::Ones();
+  Uv mu_lo = Uv::Zero(), mu_hi = Uv::Zero();
+  Uv dr_lo = Uv::Zero(), dr_hi = Uv::Zero(), dmu_lo = Uv::Zero(), dmu_hi = Uv::Zero();
+  Uv aff_dr_lo = Uv::Zero(), aff_dr_hi = Uv::Zero(), aff_dmu_lo = Uv::Zero(),
+     aff_dmu_hi = Uv::Zero();
   // Cost gradient (cost only, for the merit slope) and diagonal state Hessian; the QP's, with
   // the barrier terms and the eliminated soft terms, are qx, qu, qv and hx, huu (base).
   Xv gx_cost = Xv::Zero();
@@ -77,10 +84,22 @@ class InteriorPointStep {
   using Stage = InteriorPointStage<M>;  ///< the stages it works on
   using Soft = typename Stage::Soft;    ///< the road bounds' four distances
 
-  InteriorPointStep(const MpcSettings<M>& mpc, std::vector<Stage>& stages)
-      : mpc_(mpc), stages_(stages) {}
+  using Input = typename Stage::Uv;  ///< an input
 
-  // Builds the barrier-modified gradient for complementarity targets tau (predictor: tau = 0).
+  /// `u_prev` is the input before stage 0, which the first rate bound is against.
+  InteriorPointStep(const MpcSettings<M>& mpc, const Input& u_prev, std::vector<Stage>& stages)
+      : mpc_(mpc), stages_(stages), rates_(mpc.has_input_rate_bounds()), u_prev_(u_prev) {}
+
+  /// The rate distances of input u after `before` (+infinity on an unbounded side).
+  static void rate_distances(const MpcSettings<M>& mpc, const Input& u, const Input& before,
+                             Input& r_lo, Input& r_hi) {
+    const Input w = u - before;
+    r_lo = w - mpc.dt * mpc.input_rate_lower;
+    r_hi = mpc.dt * mpc.input_rate_upper - w;
+  }
+
+  // Builds the barrier-modified gradient for complementarity targets tau (predictor: tau = 0):
+  // tau_u(k, side) for the input bounds (side 0, 1) and the rate bounds (2, 3).
   // Hessians (with sigma = lambda / d) are built when `with_hessian`.
   template <class TauU, class TauS>
   void assemble(const TauU& tau_u, const TauS& tau_s, bool with_hessian) {
@@ -95,6 +114,17 @@ class InteriorPointStep {
         s.qu = s.gu_cost - tl.cwiseQuotient(s.d_lo) + th.cwiseQuotient(s.d_hi);
         if (with_hessian) {
           s.huu += s.lam_lo.cwiseQuotient(s.d_lo) + s.lam_hi.cwiseQuotient(s.d_hi);
+        }
+        if (rates_) {
+          // The barrier of u_k - u_{k-1}: the rate term's structure in (u_k, u_{k-1}).
+          const Uv g = -tau_u(k, 2).cwiseQuotient(s.r_lo) + tau_u(k, 3).cwiseQuotient(s.r_hi);
+          s.qu += g;
+          if (k > 0) s.qv -= g;
+          if (with_hessian) {
+            const Uv sig = s.mu_lo.cwiseQuotient(s.r_lo) + s.mu_hi.cwiseQuotient(s.r_hi);
+            s.huu += sig;
+            if (k > 0) s.hvv += sig;
+          }
         }
       }
       if (k >= 1) {
@@ -129,6 +159,14 @@ class InteriorPointStep {
                   s.lam_lo.cwiseQuotient(s.d_lo).cwiseProduct(s.dd_lo);
       s.dlam_hi = th.cwiseQuotient(s.d_hi) - s.lam_hi -
                   s.lam_hi.cwiseQuotient(s.d_hi).cwiseProduct(s.dd_hi);
+      if (rates_) {
+        s.dr_lo = s.du - dz.template tail<nu>();
+        s.dr_hi = -s.dr_lo;
+        s.dmu_lo = tau_u(k, 2).cwiseQuotient(s.r_lo) - s.mu_lo -
+                   s.mu_lo.cwiseQuotient(s.r_lo).cwiseProduct(s.dr_lo);
+        s.dmu_hi = tau_u(k, 3).cwiseQuotient(s.r_hi) - s.mu_hi -
+                   s.mu_hi.cwiseQuotient(s.r_hi).cwiseProduct(s.dr_hi);
+      }
       Zv next;
       next.template head<nx>() = s.a * s.dx + s.b * s.du + s.c;
       next.template tail<nu>() = s.du;
@@ -170,6 +208,12 @@ class InteriorPointStep {
         alpha_primal = max_step(s.d_hi, s.dd_hi, fraction, alpha_primal);
         alpha_dual = max_step(s.lam_lo, s.dlam_lo, fraction, alpha_dual);
         alpha_dual = max_step(s.lam_hi, s.dlam_hi, fraction, alpha_dual);
+        if (rates_) {
+          alpha_primal = max_step(s.r_lo, s.dr_lo, fraction, alpha_primal);
+          alpha_primal = max_step(s.r_hi, s.dr_hi, fraction, alpha_primal);
+          alpha_dual = max_step(s.mu_lo, s.dmu_lo, fraction, alpha_dual);
+          alpha_dual = max_step(s.mu_hi, s.dmu_hi, fraction, alpha_dual);
+        }
       }
       if (k >= 1) {
         alpha_primal = max_step(s.e, s.de, fraction, alpha_primal);
@@ -190,6 +234,7 @@ class InteriorPointStep {
         if (k < n) {
           sum += s.d_lo.dot(s.lam_lo) + s.d_hi.dot(s.lam_hi);
           m += 2 * nu;
+          if (rates_) add_rate_complementarity(s, 0, 0, sum, m);
         }
         if (k >= 1) {
           sum += s.e.dot(s.eta);
@@ -206,6 +251,7 @@ class InteriorPointStep {
         sum += (s.d_lo + alpha_primal * s.dd_lo).dot(s.lam_lo + alpha_dual * s.dlam_lo);
         sum += (s.d_hi + alpha_primal * s.dd_hi).dot(s.lam_hi + alpha_dual * s.dlam_hi);
         m += 2 * nu;
+        if (rates_) add_rate_complementarity(s, alpha_primal, alpha_dual, sum, m);
       }
       if (k >= 1) {
         sum += (s.e + alpha_primal * s.de).dot(s.eta + alpha_dual * s.deta);
@@ -219,7 +265,7 @@ class InteriorPointStep {
     for (const Stage& s : stages_) {
       if (!s.dx.allFinite() || !s.du.allFinite() || !s.deta.allFinite() ||
           !std::isfinite(s.ds_hi) || !std::isfinite(s.ds_lo) || !s.dlam_lo.allFinite() ||
-          !s.dlam_hi.allFinite()) {
+          !s.dlam_hi.allFinite() || !s.dmu_lo.allFinite() || !s.dmu_hi.allFinite()) {
         return false;
       }
     }
@@ -237,6 +283,11 @@ class InteriorPointStep {
         s.d_hi = ms().input_upper - s.u;
         s.lam_lo += alpha_dual * s.dlam_lo;
         s.lam_hi += alpha_dual * s.dlam_hi;
+        if (rates_) {
+          rate_distances(ms(), s.u, k == 0 ? u_prev_ : Uv(stages_[k - 1].u), s.r_lo, s.r_hi);
+          s.mu_lo += alpha_dual * s.dmu_lo;
+          s.mu_hi += alpha_dual * s.dmu_hi;
+        }
       }
       if (k >= 1) {
         s.s_hi = s.s_hi_trial;
@@ -259,8 +310,31 @@ class InteriorPointStep {
   const MpcSettings<M>& ms() const { return mpc_; }
   int horizon() const { return mpc_.horizon; }
 
+  // Adds the complementarity products of the bounded rate sides after a step of the given lengths
+  // (at the current iterate for 0, 0) to `sum`, and their count to `m`.
+  void add_rate_complementarity(const Stage& s, double alpha_primal, double alpha_dual, double& sum,
+                                int& m) const {
+    const bool here = alpha_primal == 0.0 && alpha_dual == 0.0;
+    for (int i = 0; i < nu; ++i) {
+      if (std::isfinite(ms().input_rate_lower(i))) {
+        sum += here ? s.r_lo(i) * s.mu_lo(i)
+                    : (s.r_lo(i) + alpha_primal * s.dr_lo(i)) *
+                          (s.mu_lo(i) + alpha_dual * s.dmu_lo(i));
+        ++m;
+      }
+      if (std::isfinite(ms().input_rate_upper(i))) {
+        sum += here ? s.r_hi(i) * s.mu_hi(i)
+                    : (s.r_hi(i) + alpha_primal * s.dr_hi(i)) *
+                          (s.mu_hi(i) + alpha_dual * s.dmu_hi(i));
+        ++m;
+      }
+    }
+  }
+
   const MpcSettings<M>& mpc_;
   std::vector<Stage>& stages_;
+  bool rates_;  // some input rate is bounded
+  Uv u_prev_;   // the input before stage 0
 };
 
 }  // namespace hlmpc::detail

@@ -119,7 +119,7 @@ struct SolveRecord {
   template <class Stages, class Iterate>
   const SolveResult<M>& run(const MpcProblem<M>& problem, const MpcInstance<M>& in,
                             const Stages& stages, Iterate&& iterate) {
-    in.validate();
+    problem.validate(in);
     const auto t0 = std::chrono::steady_clock::now();
     instance = &in;
     result.message.clear();
