@@ -4,9 +4,11 @@
 #   bash scripts/results-fingerprint.sh build-old /tmp/old
 #   bash scripts/results-fingerprint.sh build     /tmp/new
 #   diff -r /tmp/old /tmp/new && echo identical
-# What it records: hlmpc-eval --json for MPC-HE and MPC-CRL (once and re-deciding, both real-time
-# solvers), the policy file of a short hlmpc-train run, hlmpc-solve's output for every solver
-# the build has, hlmpc-stress's counts and an hlmpc-episode's tables. Timing keys are removed.
+# What it records: hlmpc-eval --json for MPC-HE and MPC-CRL (once and re-deciding, both
+# real-time solvers; MPC-HE with the rate-limited MPC too), the policy file of a short
+# hlmpc-train run, hlmpc-solve's output for every solver the build has (the paper's and the
+# rate-limited instance), hlmpc-stress's counts and an hlmpc-episode's tables. Timing keys are
+# removed.
 set -euo pipefail
 [[ $# -eq 2 ]] || { echo "usage: $0 BUILD_DIR OUT_DIR" >&2; exit 2; }
 bin="$1/bin"
@@ -30,6 +32,10 @@ done
   --json "$out/eval-crl-redeciding.raw" > /dev/null 2>&1
 "$bin/hlmpc-eval" --method mpc-he --trials 6 --seed 79 --threads 2 --scenario reference \
   --json "$out/eval-he-reference.raw" > /dev/null 2>&1
+for solver in active-set structured; do
+  "$bin/hlmpc-eval" --method mpc-he --trials 6 --seed 80 --threads 2 --solver $solver \
+    --mpc rate-limited --json "$out/eval-he-rate-limited-$solver.raw" > /dev/null 2>&1
+done
 for raw in "$out"/*.raw; do untimed < "$raw" > "${raw%.raw}.json" && rm "$raw"; done
 # The per-trial CSV without its solve-time columns (the last two before z0).
 for dir in "$out"/eval-crl-*/; do
@@ -50,6 +56,8 @@ solvers="active-set structured slsqp"
 for solver in $solvers; do
   "$bin/hlmpc-solve" --solver $solver "$here/tests/data/instance.json" | untimed \
     > "$out/solve-$solver.json"
+  "$bin/hlmpc-solve" --solver $solver "$here/tests/data/instance_rate_limited.json" | untimed \
+    > "$out/solve-rate-limited-$solver.json"
 done
 "$bin/hlmpc-stress" --instances 60 --episodes 4 --threads 2 --json "$out/stress.raw" > /dev/null 2>&1
 untimed < "$out/stress.raw" > "$out/stress.json" && rm "$out/stress.raw"

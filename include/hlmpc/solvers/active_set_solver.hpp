@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,8 +18,8 @@
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
 #include "hlmpc/solvers/active_set_solver_settings.hpp"
+#include "hlmpc/solvers/detail/active_set_line_search.hpp"
 #include "hlmpc/solvers/detail/active_set_qp.hpp"
-#include "hlmpc/solvers/detail/line_search.hpp"
 #include "hlmpc/solvers/detail/solve_frame.hpp"
 #include "hlmpc/solvers/detail/stage_terms.hpp"
 #include "hlmpc/solvers/structured_solver.hpp"
@@ -405,33 +404,6 @@ class ActiveSetSolver {
     return true;
   }
 
-  // Directional derivative of the exact-penalty cost along the QP step.
-  double slope() const {
-    const int n = horizon();
-    const double rho = ms().road_penalty;
-    double d = 0;
-    for (int k = 0; k <= n; ++k) {
-      const Stage& s = stages_[k];
-      d += s.gx_cost.dot(s.dx);
-      if (k < n) d += s.gu_cost.dot(s.du);
-      if (k > 0 && k < n) d += s.gv_cost.dot(stages_[k - 1].du);
-      if (k >= 1) {
-        const double above = s.x(iy) - ms().lateral_max, below = ms().lateral_min - s.x(iy);
-        const double dpy = s.dx(iy);
-        if (above > 0) {
-          d += rho * dpy;
-        } else if (above == 0) {
-          d += rho * std::max(dpy, 0.0);
-        } else if (below > 0) {
-          d -= rho * dpy;
-        } else if (below == 0) {
-          d += rho * std::max(-dpy, 0.0);
-        }
-      }
-    }
-    return d;
-  }
-
   // One SQP step: QP by active set, then a line search along the nonlinear forward pass.
   bool sqp_step() {
     // Far from a solution the costates are poor and the exact Hessian strongly indefinite:
@@ -461,7 +433,8 @@ class ActiveSetSolver {
         fail("the SQP step is not finite (ill-conditioned or non-finite problem data)");
         return false;
       }
-      const double alpha = line_search(slope());
+      detail::ActiveSetLineSearch<M> search(problem_, in(), stages_, settings_.max_line_search);
+      const double alpha = search.search(search.slope());
       if (alpha > 0) {
         apply();
         if (exact_ && alpha == 1.0) regularisation_ *= 0.1;
@@ -475,55 +448,6 @@ class ActiveSetSolver {
       }
       regularisation_ = std::max(1e-6 * hessian_scale_, 10.0 * regularisation_);
     }
-  }
-
-  // Exact-penalty cost of the trial point.
-  double trial_merit() const {
-    const int n = horizon();
-    const auto& set = ms();
-    double value = 0;
-    for (int k = 0; k <= n; ++k) {
-      const Stage& s = stages_[k];
-      const Uv* before = k == n ? nullptr : k == 0 ? &in().u_prev : &stages_[k - 1].u_trial;
-      detail::add_trial_stage_cost(value, set, in(), s, before);
-      if (k >= 1) value += set.road_penalty * problem_.road_violation(s.x_trial(iy));
-    }
-    return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
-  }
-
-  // Backtracking on the exact-penalty cost along the nonlinear forward pass, its inputs projected
-  // into their bounds; returns the accepted step length, or 0 with the iterate unchanged.
-  double line_search(double slope) {
-    const int n = horizon();
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = stages_[k];
-      s.x_trial = s.x;
-      if (k < n) s.u_trial = s.u;
-    }
-    const bool rates = ms().has_input_rate_bounds();
-    double step_length = 1.0;
-    const auto project = [&](int k, const Uv& u) -> Uv {
-      if (!rates) return u.cwiseMax(ms().input_lower).cwiseMin(ms().input_upper);
-      // A rate the QP holds moves to its bound linearly in the step length, and so meets it
-      // exactly at a full step, as a fixed input meets its bound.
-      const Stage& s = stages_[k];
-      const Uv before = k == 0 ? in().u_prev : Uv(stages_[k - 1].u_trial);
-      const Uv before_now = k == 0 ? in().u_prev : Uv(stages_[k - 1].u);
-      Uv held = u;
-      for (int i = 0; i < nu; ++i) {
-        if (s.rate[i] == Bound::free) continue;
-        const double rate =
-            s.rate[i] == Bound::upper ? ms().input_rate_upper(i) : ms().input_rate_lower(i);
-        const double w = s.u(i) - before_now(i);
-        held(i) = before(i) + w + step_length * (ms().dt * rate - w);
-      }
-      return ms().project_input(held, before);
-    };
-    return detail::backtracking(trial_merit(), slope, settings_.max_line_search, [&](double alpha) {
-      step_length = alpha;
-      detail::feedback_rollout(problem_.model(), ms().dt, in().x0, alpha, stages_, project);
-      return trial_merit();
-    });
   }
 
   void apply() {

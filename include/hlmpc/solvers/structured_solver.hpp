@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -16,8 +15,8 @@
 #include "hlmpc/core/numerical_diff.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
+#include "hlmpc/solvers/detail/interior_point_line_search.hpp"
 #include "hlmpc/solvers/detail/interior_point_step.hpp"
-#include "hlmpc/solvers/detail/line_search.hpp"
 #include "hlmpc/solvers/detail/riccati.hpp"
 #include "hlmpc/solvers/detail/solve_frame.hpp"
 #include "hlmpc/solvers/detail/stage_terms.hpp"
@@ -138,8 +137,8 @@ class StructuredSolver {
         const Uv before = k == 0 ? in().u_prev : Uv(stages_[k - 1].u);
         // A cold start moves from u_prev towards its inputs at half the rate bounds, so that it
         // starts central in the rate bounds too (not on them, after a u_prev far from zero).
-        if (!warm) u = half_rate_towards(u, before);
-        u = strictly_reachable(u, before, margin);
+        if (!warm) u = detail::InteriorPointStep<M>::half_rate_towards(ms(), u, before);
+        u = detail::InteriorPointStep<M>::strictly_reachable(ms(), u, before, margin);
       }
     }
     stages_[0].x = in().x0;
@@ -190,38 +189,6 @@ class StructuredSolver {
         s.eta = s.eta.cwiseMin(0.5 * ms().road_penalty);
       }
     }
-  }
-
-  // Input u, moved no further from `before` than half the (bounded) rate bounds allow.
-  Uv half_rate_towards(const Uv& u, const Uv& before) const {
-    Uv out = u;
-    for (int i = 0; i < nu; ++i) {
-      if (std::isfinite(ms().input_rate_lower(i))) {
-        out(i) = std::max(out(i), before(i) + 0.5 * ms().dt * ms().input_rate_lower(i));
-      }
-      if (std::isfinite(ms().input_rate_upper(i))) {
-        out(i) = std::min(out(i), before(i) + 0.5 * ms().dt * ms().input_rate_upper(i));
-      }
-    }
-    return out;
-  }
-
-  // Input u moved strictly inside the rate bounds after `before` (by the input bounds' margin, or
-  // 1e-4 of the rate range per stage if that is smaller), and kept inside the input bounds'.
-  Uv strictly_reachable(const Uv& u, const Uv& before, const Uv& margin) const {
-    Uv out = u;
-    for (int i = 0; i < nu; ++i) {
-      const double lo_rate = before(i) + ms().dt * ms().input_rate_lower(i);
-      const double hi_rate = before(i) + ms().dt * ms().input_rate_upper(i);
-      const double room = std::isfinite(hi_rate - lo_rate) ? 1e-4 * (hi_rate - lo_rate) : margin(i);
-      const double lo =
-          std::max(ms().input_lower(i) + margin(i), lo_rate + std::min(room, margin(i)));
-      const double hi =
-          std::min(ms().input_upper(i) - margin(i), hi_rate - std::min(room, margin(i)));
-      // Empty only for a u_prev outside the input bounds that one stage barely reaches back.
-      out(i) = lo <= hi ? std::clamp(u(i), lo, hi) : 0.5 * (lo + hi);
-    }
-    return out;
   }
 
   // Largest reduced cost gradient |dJ/du| at the start point, times the mean input range.
@@ -481,7 +448,8 @@ class StructuredSolver {
     alpha_dual = ad;
     // The forward pass projects inputs and slacks into the fraction-to-boundary region itself, so
     // the primal step is not cut to the linear step limit (a projected search, as in box-DDP).
-    return line_search(target, fraction);
+    return detail::InteriorPointLineSearch<M>(problem_, in(), stages_, settings_.max_line_search)
+        .search(target, fraction);
   }
 
   double hessian_scale() const {
@@ -495,152 +463,6 @@ class StructuredSolver {
     }
     for (const Stage& s : stages_) m = std::max({m, s.hx.maxCoeff(), s.huu.maxCoeff()});
     return m;
-  }
-
-  // Barrier objective (cost + rho * slacks - mu * sum log distances) of the trial point.
-  double trial_objective(double mu) const {
-    const int n = horizon();
-    const auto& set = ms();
-    double value = 0;
-    for (int k = 0; k <= n; ++k) {
-      const Stage& s = stages_[k];
-      const Uv* before = k == n ? nullptr : k == 0 ? &in().u_prev : &stages_[k - 1].u_trial;
-      detail::add_trial_stage_cost(value, set, in(), s, before);
-      if (k < n) {
-        // One logarithm of the product of the distances (each in (0, range]) instead of 2 nu.
-        const double product =
-            ((s.u_trial - set.input_lower).array() * (set.input_upper - s.u_trial).array()).prod();
-        value -= mu * std::log(product);
-        if (rates() && !add_rate_barrier(value, mu, s.u_trial,
-                                         k == 0 ? in().u_prev : Uv(stages_[k - 1].u_trial))) {
-          return std::numeric_limits<double>::infinity();
-        }
-      }
-      if (k >= 1) {
-        Soft e;
-        detail::soft_distances(ms(), s.x_trial(iy), s.s_hi_trial, s.s_lo_trial, e);
-        value += set.road_penalty * (s.s_hi_trial + s.s_lo_trial) - mu * std::log(e.prod());
-      }
-    }
-    return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();
-  }
-
-  // Subtracts mu times the logarithms of the bounded rate sides' distances of input u after
-  // `before` from `value`; false when one is not positive (outside the bounds).
-  bool add_rate_barrier(double& value, double mu, const Uv& u, const Uv& before) const {
-    Uv r_lo, r_hi;
-    detail::InteriorPointStep<M>::rate_distances(ms(), u, before, r_lo, r_hi);
-    for (int i = 0; i < nu; ++i) {
-      if (std::isfinite(ms().input_rate_lower(i))) {
-        if (!(r_lo(i) > 0)) return false;
-        value -= mu * std::log(r_lo(i));
-      }
-      if (std::isfinite(ms().input_rate_upper(i))) {
-        if (!(r_hi(i) > 0)) return false;
-        value -= mu * std::log(r_hi(i));
-      }
-    }
-    return true;
-  }
-
-  // Narrows a trial input's bounds [lo, hi] at stage k to the fraction-to-boundary region of the
-  // bounded rate sides, after the trial's input before (the input bounds win where they part).
-  void keep_rates(int k, double keep, Uv& lo, Uv& hi) const {
-    const Stage& s = stages_[k];
-    const Uv before = k == 0 ? in().u_prev : Uv(stages_[k - 1].u_trial);
-    for (int i = 0; i < nu; ++i) {
-      if (std::isfinite(ms().input_rate_lower(i))) {
-        lo(i) = std::max(lo(i), before(i) + ms().dt * ms().input_rate_lower(i) + keep * s.r_lo(i));
-      }
-      if (std::isfinite(ms().input_rate_upper(i))) {
-        hi(i) = std::min(hi(i), before(i) + ms().dt * ms().input_rate_upper(i) - keep * s.r_hi(i));
-      }
-      if (lo(i) > hi(i)) lo(i) = hi(i);
-    }
-  }
-
-  // Nonlinear forward pass (as in DDP), so every iterate satisfies the dynamics exactly; the
-  // inputs and slacks stay within the fraction-to-boundary of their bounds.
-  void trial_rollout(double alpha, double fraction) {
-    const int n = horizon();
-    const double keep = 1.0 - fraction;
-    detail::feedback_rollout(problem_.model(), ms().dt, in().x0, alpha, stages_,
-                             [&](int k, const Uv& u) -> Uv {
-                               const Stage& s = stages_[k];
-                               Uv lo = ms().input_lower + keep * s.d_lo;
-                               Uv hi = ms().input_upper - keep * s.d_hi;
-                               if (rates()) keep_rates(k, keep, lo, hi);
-                               return u.cwiseMax(lo).cwiseMin(hi);
-                             });
-    for (int k = 1; k <= n; ++k) {
-      Stage& s = stages_[k];
-      const Soft sig = s.eta.cwiseQuotient(s.e);
-      const double dpy = s.x_trial(iy) - s.x(iy);
-      // The slack step is linear in the lateral step; follow the actual one.
-      const double hi = s.s_hi + (-alpha * s.gs_hi + sig(0) * dpy) / (sig(0) + sig(1));
-      const double lo = s.s_lo + (-alpha * s.gs_lo - sig(2) * dpy) / (sig(2) + sig(3));
-      s.s_hi_trial =
-          std::max({hi, keep * s.s_hi, s.x_trial(iy) - ms().lateral_max + keep * s.e(0)});
-      s.s_lo_trial =
-          std::max({lo, keep * s.s_lo, ms().lateral_min - s.x_trial(iy) + keep * s.e(2)});
-    }
-  }
-
-  // Largest step in (0, 1] that keeps the rate distances above (1 - fraction) of their values,
-  // along the linear step.
-  double rate_step_limit(double fraction) const {
-    double alpha = 1.0;
-    for (int k = 0; k < horizon(); ++k) {
-      const Stage& s = stages_[k];
-      alpha = detail::InteriorPointStep<M>::max_step(s.r_lo, s.dr_lo, fraction, alpha);
-      alpha = detail::InteriorPointStep<M>::max_step(s.r_hi, s.dr_hi, fraction, alpha);
-    }
-    return alpha;
-  }
-
-  // Backtracking on the barrier objective along the nonlinear forward pass (Armijo, with an
-  // allowance for round-off once the predicted decrease is below it).
-  double line_search(double mu, double fraction) {
-    const int n = horizon();
-    double slope = 0, phi0 = 0;
-    for (int k = 0; k <= n; ++k) {
-      Stage& s = stages_[k];
-      s.x_trial = s.x;
-      s.s_hi_trial = s.s_hi;
-      s.s_lo_trial = s.s_lo;
-      if (k < n) s.u_trial = s.u;
-      slope += s.gx_cost.dot(s.dx);
-      if (k < n) {
-        slope +=
-            s.gu_cost.dot(s.du) + s.gv_cost.dot(k == 0 ? Uv::Zero().eval() : stages_[k - 1].du);
-        slope -= mu * (s.dd_lo.cwiseQuotient(s.d_lo).sum() + s.dd_hi.cwiseQuotient(s.d_hi).sum());
-        if (rates()) {
-          slope -= mu * (s.dr_lo.cwiseQuotient(s.r_lo).sum() + s.dr_hi.cwiseQuotient(s.r_hi).sum());
-        }
-      }
-      if (k >= 1) {
-        slope += ms().road_penalty * (s.ds_hi + s.ds_lo) - mu * s.de.cwiseQuotient(s.e).sum();
-      }
-    }
-    phi0 = trial_objective(mu);
-    // The rate bounds chain the inputs, so a projection of each input into its window after the
-    // trial's input before distorts the step: the search starts at the rate bounds' own
-    // fraction-to-boundary step instead.
-    const double longest = rates() ? rate_step_limit(fraction) : 1.0;
-    const double alpha = longest * detail::backtracking(phi0, longest * slope,
-                                                        settings_.max_line_search, [&](double a) {
-                                                          trial_rollout(longest * a, fraction);
-                                                          return trial_objective(mu);
-                                                        });
-    if (alpha > 0) return alpha;
-    // No decrease: keep the current iterate (the caller sees a zero step).
-    for (Stage& s : stages_) {
-      s.x_trial = s.x;
-      s.u_trial = s.u;
-      s.s_hi_trial = s.s_hi;
-      s.s_lo_trial = s.s_lo;
-    }
-    return 0.0;
   }
 
   void fail(std::string why) {

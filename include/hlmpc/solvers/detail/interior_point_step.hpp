@@ -98,6 +98,39 @@ class InteriorPointStep {
     r_hi = mpc.dt * mpc.input_rate_upper - w;
   }
 
+  /// Input u, moved no further from `before` than half the (bounded) rate bounds allow.
+  static Input half_rate_towards(const MpcSettings<M>& mpc, const Input& u, const Input& before) {
+    Input out = u;
+    for (int i = 0; i < nu; ++i) {
+      if (std::isfinite(mpc.input_rate_lower(i))) {
+        out(i) = std::max(out(i), before(i) + 0.5 * mpc.dt * mpc.input_rate_lower(i));
+      }
+      if (std::isfinite(mpc.input_rate_upper(i))) {
+        out(i) = std::min(out(i), before(i) + 0.5 * mpc.dt * mpc.input_rate_upper(i));
+      }
+    }
+    return out;
+  }
+
+  /// Input u moved strictly inside the rate bounds after `before` (by the input bounds' margin, or
+  /// 1e-4 of the rate range per stage if that is smaller), and kept inside the input bounds'.
+  static Input strictly_reachable(const MpcSettings<M>& mpc, const Input& u, const Input& before,
+                                  const Input& margin) {
+    Input out = u;
+    for (int i = 0; i < nu; ++i) {
+      const double lo_rate = before(i) + mpc.dt * mpc.input_rate_lower(i);
+      const double hi_rate = before(i) + mpc.dt * mpc.input_rate_upper(i);
+      const double room = std::isfinite(hi_rate - lo_rate) ? 1e-4 * (hi_rate - lo_rate) : margin(i);
+      const double lo =
+          std::max(mpc.input_lower(i) + margin(i), lo_rate + std::min(room, margin(i)));
+      const double hi =
+          std::min(mpc.input_upper(i) - margin(i), hi_rate - std::min(room, margin(i)));
+      // Empty only for a u_prev outside the input bounds that one stage barely reaches back.
+      out(i) = lo <= hi ? std::clamp(u(i), lo, hi) : 0.5 * (lo + hi);
+    }
+    return out;
+  }
+
   // Builds the barrier-modified gradient for complementarity targets tau (predictor: tau = 0):
   // tau_u(k, side) for the input bounds (side 0, 1) and the rate bounds (2, 3).
   // Hessians (with sigma = lambda / d) are built when `with_hessian`.
