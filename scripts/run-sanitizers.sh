@@ -6,9 +6,11 @@
 #   all        asan and tsan
 #              and, where SUMO is installed, the SUMO co-simulation's tests (hlmpc_sumo_tests; leaks
 #              inside SUMO's own libraries suppressed: scripts/lsan-sumo.supp)
-#   ci         what CI runs within its time budget: asan without its six slowest cases (solver
-#              stress, SLSQP cold start, the decision search's end-to-end case, and the three
-#              threaded tests, which tsan covers), and tsan on the three determinism tests
+#   ci         what CI runs within its time budget: asan without its nine slowest cases (solver
+#              stress, SLSQP cold start, the decision search's end-to-end case, the rate-limited
+#              evaluation, the decision environment's equality with run_episode, and the four
+#              threaded tests, three of which tsan covers), in as many shards as there are cores,
+#              and tsan on the three determinism tests
 # Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,12 +18,38 @@ what=${1:-all}
 jobs=${HLMPC_JOBS:-$(nproc)}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
 export TSAN_OPTIONS=halt_on_error=1
-slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*,re-deciding training is deterministic*'
+slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*,re-deciding training is deterministic*,an evaluation with the rate-limited MPC*,the decision environment: a policy*,training with the hlmpc preset is deterministic*'
+
+# Runs the doctest program $1 with the filters that follow as $jobs shards at once, each a range
+# of one shuffled order (the same in every shard, so that together they run each case once and
+# the slow cases spread over the shards); fails when a shard fails, after printing every shard.
+run_sharded() {
+  local program=$1
+  shift
+  local count
+  count=$("$program" "$@" --count | sed -n 's/.*passing the current filters: \([0-9]*\).*/\1/p')
+  [[ -n $count ]] || { echo "could not count the test cases of $program" >&2; return 1; }
+  local per=$(( (count + jobs - 1) / jobs )) pids=() failed=0
+  for (( shard = 0; shard < jobs; ++shard )); do
+    "$program" "$@" --order-by=rand --rand-seed=2026 --first=$(( shard * per + 1 )) \
+      --last=$(( (shard + 1) * per )) > "$program.shard$shard.log" 2>&1 &
+    pids+=($!)
+  done
+  for (( shard = 0; shard < jobs; ++shard )); do
+    wait "${pids[$shard]}" || failed=1
+    echo "== $program, shard $(( shard + 1 )) of $jobs"
+    tail -n 4 "$program.shard$shard.log"
+  done
+  if (( failed )); then
+    for (( shard = 0; shard < jobs; ++shard )); do cat "$program.shard$shard.log"; done
+    return 1
+  fi
+}
 if [[ $what == asan || $what == all || $what == ci ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs" --target hlmpc_tests
   if [[ $what == ci ]]; then
-    build-asan/bin/hlmpc_tests -tce="$slow"
+    run_sharded build-asan/bin/hlmpc_tests -tce="$slow"
   else
     build-asan/bin/hlmpc_tests
   fi
@@ -44,7 +72,7 @@ if [[ $what == tsan || $what == all || $what == ci ]]; then
     build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*,re-deciding training*'
   else
     build-tsan/bin/hlmpc_parallel_tests \
-      -tc='evaluation: same seed*,training is deterministic*,re-deciding training*,curricula*'
+      -tc='evaluation: same seed*,training is deterministic*,re-deciding training*,curricula*,training with the hlmpc preset*'
   fi
 fi
 echo "sanitizers ($what): ok"

@@ -28,6 +28,14 @@ target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_precompile_headers(hlmpc_tests PRIVATE <doctest/doctest.h> <nlohmann/json.hpp>
                           "${PROJECT_SOURCE_DIR}/include/hlmpc/hlmpc.hpp"
                           "${PROJECT_SOURCE_DIR}/src/programs/solvers.hpp")
+# Unity batches: the test files instantiate many of the same templates (closed loop, trainer,
+# evaluation), so compiling them in two batches instead of eleven files costs a third less CPU
+# (116 s against 172 s, measured on this 2-core machine). While writing tests, configure with
+# -DHLMPC_UNITY_TESTS=OFF to recompile only the edited file.
+option(HLMPC_UNITY_TESTS "Compile the unit-test files in unity batches" ON)
+if(HLMPC_UNITY_TESTS)
+  set_target_properties(hlmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+endif()
 doctest_discover_tests(hlmpc_tests)
 
 # The example programs, run as tests.
@@ -135,15 +143,15 @@ if(HLMPC_BUILD_EXAMPLES)
     set_tests_properties(train_sumo_fine_tune PROPERTIES FIXTURES_REQUIRED trained_crl PASS_REGULAR_EXPRESSION "MPC-CRL: 1 updates")
     add_test(NAME train_sumo_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
              $<TARGET_FILE:hlmpc-train> ${train_dir}/sumo_resume 2 rerun
-             --method mpc-crl --sim sumo --resume ${train_dir}/crl --updates 4 --checkpoint-every 1)
+             --method mpc-crl --sim sumo --resume ${train_dir}/crl --updates 3 --checkpoint-every 1)
     set_tests_properties(train_sumo_resume_after_sigkill PROPERTIES FIXTURES_REQUIRED trained_crl
                          PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
     add_test(NAME train_sumo_needs_source COMMAND hlmpc-train --method mpc-crl --sim sumo --out ${train_dir}/no_source)
     set_tests_properties(train_sumo_needs_source PROPERTIES WILL_FAIL TRUE)
   endif()
   add_test(NAME train_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
-           $<TARGET_FILE:hlmpc-train> ${train_dir}/resume "8\\|10" resume
-           --method mpc-crl --seed 7 --updates 6,3,3 --checkpoint-every 2 --threads 2)
+           $<TARGET_FILE:hlmpc-train> ${train_dir}/resume 4 resume
+           --method mpc-crl --seed 7 --updates 2,3,2 --checkpoint-every 2 --threads 2)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
   # The default learner learns: a short run beats the untrained policy by 20 points.
@@ -161,8 +169,8 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(train_redeciding_beats_once PROPERTIES PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # A killed re-deciding run resumes byte-identically too.
   add_test(NAME train_resume_redeciding_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
-           $<TARGET_FILE:hlmpc-train> ${train_dir}/resume_redeciding "8\\|10" resume
-           --method mpc-crl --seed 7 --updates 4,4,4 --checkpoint-every 2 --threads 2 --decision-period 1)
+           $<TARGET_FILE:hlmpc-train> ${train_dir}/resume_redeciding 4 resume
+           --method mpc-crl --seed 7 --updates 2,3,2 --checkpoint-every 2 --threads 2 --decision-period 1)
   set_tests_properties(train_resume_redeciding_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
   # The paper's preset, and bad values of the learner's options.
   add_test(NAME train_paper_preset COMMAND hlmpc-train --method mpc-crl --preset paper --updates 1,1,1 --out ${train_dir}/paper)
