@@ -154,19 +154,27 @@ if(HLMPC_BUILD_EXAMPLES)
            --method mpc-crl --seed 7 --updates 2,3,2 --checkpoint-every 2 --threads 2)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
-  # The default learner learns: a short run beats the untrained policy by 20 points.
+  # The default learner's short once-per-episode run, which the next two tests compare with.
+  add_test(NAME train_once_short_budget COMMAND hlmpc-train --method mpc-crl --seed 31 --threads 2
+           --updates 10,30,60 --scenarios-per-update 4 --out ${train_dir}/once_short_budget)
+  set_tests_properties(train_once_short_budget PROPERTIES FIXTURES_SETUP once_short_budget
+                       PASS_REGULAR_EXPRESSION "MPC-CRL: 100 updates" RUN_SERIAL TRUE)
+  # The default learner learns: that run beats the untrained policy (same seed, same network
+  # initialisation) by 20 points.
   add_test(NAME train_improves_success COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
-           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2 60
-           "--method mpc-crl --seed 21 --threads 2 --updates 0,0,0"
-           "--method mpc-crl --seed 21 --threads 2 --updates 4,16,20")
-  set_tests_properties(train_improves_success PROPERTIES PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2 200
+           "--method mpc-crl --seed 31 --threads 2 --updates 0,0,0"
+           "@${train_dir}/once_short_budget")
+  set_tests_properties(train_improves_success PROPERTIES FIXTURES_REQUIRED once_short_budget
+                       PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # Re-deciding every second beats deciding once with the same short budget (measured: 83.5 %
   # against 78.0 % on these 200 held-out scenarios; docs/results.md for three full seeds).
   add_test(NAME train_redeciding_beats_once COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
            $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.03 200
-           "--method mpc-crl --seed 31 --threads 2 --updates 10,30,60 --scenarios-per-update 4"
+           "@${train_dir}/once_short_budget"
            "--method mpc-crl --seed 31 --threads 2 --updates 10,30,60 --scenarios-per-update 4 --decision-period 1")
-  set_tests_properties(train_redeciding_beats_once PROPERTIES PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
+  set_tests_properties(train_redeciding_beats_once PROPERTIES FIXTURES_REQUIRED once_short_budget
+                       PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # A killed re-deciding run resumes byte-identically too.
   add_test(NAME train_resume_redeciding_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
            $<TARGET_FILE:hlmpc-train> ${train_dir}/resume_redeciding 4 resume
