@@ -37,7 +37,8 @@ run_sharded() {
   done
   for (( shard = 0; shard < jobs; ++shard )); do
     wait "${pids[$shard]}" || failed=1
-    echo "== $program, shard $(( shard + 1 )) of $jobs"
+    # (doctest's summary counts the cases outside a shard's range as passed, too)
+    echo "== $program, shard $(( shard + 1 )) of $jobs: cases $(( shard * per + 1 ))-$(( (shard + 1) * per < count ? (shard + 1) * per : count )) of $count"
     tail -n 4 "$program.shard$shard.log"
   done
   if (( failed )); then
