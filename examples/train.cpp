@@ -58,6 +58,7 @@ struct TrainOptions {
   std::optional<std::string> decision_period;
   std::optional<std::string> redecision_estimator;
   std::optional<double> parameter_std;
+  std::optional<std::string> speed_reference;
 };
 
 const char* redecision_estimator_name(hlmpc::RedecisionEstimator e) {
@@ -66,6 +67,8 @@ const char* redecision_estimator_name(hlmpc::RedecisionEstimator e) {
       return "parameter";
     case hlmpc::RedecisionEstimator::output_held:
       return "output-held";
+    case hlmpc::RedecisionEstimator::branch:
+      return "branch";
     case hlmpc::RedecisionEstimator::output:
       return "output";
   }
@@ -101,9 +104,11 @@ hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
     t.redecision_estimator =
         *o.redecision_estimator == "parameter"     ? hlmpc::RedecisionEstimator::parameter
         : *o.redecision_estimator == "output-held" ? hlmpc::RedecisionEstimator::output_held
+        : *o.redecision_estimator == "branch"      ? hlmpc::RedecisionEstimator::branch
                                                    : hlmpc::RedecisionEstimator::output;
   }
   if (o.parameter_std) t.parameter_std = *o.parameter_std;
+  if (o.speed_reference) p.speed_from_gap = *o.speed_reference == "gap";
   if (t.central_differences && t.estimator == hlmpc::GradientEstimator::antithetic) {
     throw std::invalid_argument(
         "--central applies to --estimator coordinate, not to the antithetic estimator");
@@ -189,6 +194,7 @@ nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerP
           {"decision_period",
            p.schedule.redecides() ? nlohmann::json(p.schedule.period) : nlohmann::json("once")},
           {"redecision_estimator", redecision_estimator_name(t.redecision_estimator)},
+          {"speed_reference", p.speed_from_gap ? "gap" : "absolute"},
           {"parameter_std", t.parameter_std},
           {"central_differences", t.central_differences},
           {"scenarios_per_update", t.scenarios_per_update},
@@ -273,11 +279,12 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     for (const auto& [key, value] : expected.items()) {
       if (key == "updates_done" || key == "stage_names") continue;
       // Checkpoints written before decisions were re-decided lack these keys: they decided once.
-      const nlohmann::json before_redecisions = key == "decision_period" ? nlohmann::json("once")
-                                                : key == "redecision_estimator"
-                                                    ? nlohmann::json("output")
-                                                : key == "parameter_std" ? nlohmann::json(0.02)
-                                                                         : nlohmann::json();
+      const nlohmann::json before_redecisions =
+          key == "decision_period"        ? nlohmann::json("once")
+          : key == "redecision_estimator" ? nlohmann::json("output")
+          : key == "parameter_std"        ? nlohmann::json(0.02)
+          : key == "speed_reference"      ? nlohmann::json("absolute")
+                                          : nlohmann::json();
       const nlohmann::json got = state->training.value(key, before_redecisions);
       if (got != expected[key]) {
         throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
@@ -505,8 +512,14 @@ int main(int argc, char** argv) {
          "--redecision-estimator", [&o](const std::string& v) { o.redecision_estimator = v; },
          "re-deciding policies: output (noise on the network's output, a fresh direction at "
          "every decision, through each decision's tape), output-held (one direction held over "
-         "the episode) or parameter (one perturbation of the weights per rollout, ES style)")
-      ->check(CLI::IsMember({"output", "output-held", "parameter"}));
+         "the episode), parameter (one perturbation of the weights per rollout, ES style) or "
+         "branch (each pair perturbs one decision of the nominal rollout's)")
+      ->check(CLI::IsMember({"output", "output-held", "parameter", "branch"}));
+  app.add_option_function<std::string>(
+         "--speed-reference", [&o](const std::string& v) { o.speed_reference = v; },
+         "re-deciding policies: v_x,ref absolute (6 + 3 y m/s) or from the gap's speed at the "
+         "decision (gap: v^c + 3 y)")
+      ->check(CLI::IsMember({"absolute", "gap"}));
   app.add_option_function<double>(
          "--parameter-std", [&o](double v) { o.parameter_std = v; },
          "--redecision-estimator parameter: the noise on the weights (0.02)")

@@ -135,6 +135,15 @@ TEST_CASE("the ego frame: positions from the ego, the time in place of its p_x")
   CHECK(m.apply(zero, o, 0.0)(12) == doctest::Approx(2.5));
   CHECK(m.apply(zero, o, 1.0)(12) == doctest::Approx(1.5));
   CHECK(m.derivative(zero)(12) == doctest::Approx(1.5));
+  // Absolute v_x,ref by default; with speed_from_gap it moves with the gap's speed.
+  CHECK(m.apply(zero, o)(3) == 6.0);
+  const auto g = hlmpc::OutputMap::reactive(hlmpc::LayoutKind::augmented, -2.5, true);
+  hlmpc::Observation faster = o;
+  faster(6) = o(6) + 1.5;
+  CHECK(g.apply(zero, o)(3) == doctest::Approx(o(6)));
+  CHECK(g.apply(zero, faster)(3) == doctest::Approx(o(6) + 1.5));
+  CHECK(g.derivative(zero)(3) == doctest::Approx(3.0));
+  CHECK(g.apply(zero, o)(0) == m.apply(zero, o)(0));
 }
 
 TEST_CASE("policy files of version 3 keep the schedule; versions 1 and 2 decide once") {
@@ -177,10 +186,10 @@ TEST_CASE("policy files of version 3 keep the schedule; versions 1 and 2 decide 
                        hlmpc::invalid_argument);
 }
 
-TEST_CASE("re-deciding training is deterministic with 1 and 2 threads, for both estimators") {
+TEST_CASE("re-deciding training is deterministic with 1 and 2 threads, for every estimator") {
   const auto crl = hlmpc::crl_curriculum<Sc>({0, 1, 0});
-  for (auto estimator :
-       {hlmpc::RedecisionEstimator::output, hlmpc::RedecisionEstimator::parameter}) {
+  for (auto estimator : {hlmpc::RedecisionEstimator::output, hlmpc::RedecisionEstimator::parameter,
+                         hlmpc::RedecisionEstimator::branch}) {
     auto run = [&](int threads) {
       hlmpc::Policy policy = reactive_policy(1.0, 11);
       const auto preset = hlmpc::LearnerPreset::hlmpc_default();
@@ -191,6 +200,8 @@ TEST_CASE("re-deciding training is deterministic with 1 and 2 threads, for both 
       to.directions = 1;
       to.redecision_estimator = estimator;
       to.parameter_std = 0.3;  // large enough to change this small network's outcomes
+      // One decision perturbed per pair: large enough to change the outcome by itself.
+      if (estimator == hlmpc::RedecisionEstimator::branch) to.perturbation_std = 3.0;
       hlmpc::Trainer<Sc, hlmpc::ActiveSetSolver<Car>> trainer(
           hlmpc::ActiveSetSolver<Car>(problem_for(crl.stages[1].scenario)), to);
       int rollouts = 0;

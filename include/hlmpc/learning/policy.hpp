@@ -186,10 +186,16 @@ struct OutputMap {
   /// the episode time the network names: a fresh network then leaves the lane at about 2.5 s
   /// whenever it is asked, as a once-per-episode one does (a time-to-go read directly from y
   /// would hold the window ahead of the car, and the lane, at every decision: docs/learning.md).
-  static OutputMap reactive(LayoutKind k, double lane_y) {
+  /// With `speed_from_gap` (augmented layout), `v_x,ref = v^c + 3 y` from the gap's speed at
+  /// the decision (Eq. 8's feature 6): a velocity frame that moves with the gap, as `p_x` does.
+  static OutputMap reactive(LayoutKind k, double lane_y, bool speed_from_gap = false) {
     OutputMap m = relative(k);
     m.anchor[1] = -1;
     m.offset(1) = lane_y;
+    if (speed_from_gap && k == LayoutKind::augmented) {
+      m.anchor[3] = 6;  // the chance's speed in the observation (Eq. 8)
+      m.offset(3) = 0;
+    }
     m.countdown.assign(m.offset.size(), false);
     m.countdown.back() = true;
     return m;

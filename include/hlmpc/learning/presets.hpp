@@ -23,12 +23,16 @@ struct LearnerPreset {
   int rl_updates = 0;                ///< C3 updates of MPC-RL
   /// How often the policy decides (DecisionSchedule::once: the paper's once per episode).
   DecisionSchedule schedule = DecisionSchedule::once();
+  /// A re-deciding relative map's `v_x,ref` from the gap's speed at the decision, not absolute
+  /// (OutputMap::reactive's `speed_from_gap`).
+  bool speed_from_gap = false;
 
   /// The output map of a layout under this preset; `lane_y` is the ego lane's centre, the
   /// origin of a re-deciding relative map's p_y (OutputMap::reactive).
   OutputMap output_map(LayoutKind k, double lane_y = 0.0) const {
     if (!relative_output_map) return OutputMap::paper(k);
-    return schedule.redecides() ? OutputMap::reactive(k, lane_y) : OutputMap::relative(k);
+    return schedule.redecides() ? OutputMap::reactive(k, lane_y, speed_from_gap)
+                                : OutputMap::relative(k);
   }
 
   /// Spec §5 exactly: one scenario and 13 one-sided perturbations eps_j ~ N(0, 1) of z per

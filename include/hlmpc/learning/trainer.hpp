@@ -48,7 +48,15 @@ enum class RedecisionEstimator {
   output_held,
   /// One perturbation of the network's parameters per rollout, held over the episode (ES/ARS
   /// style): `theta +- parameter_std eps`.
-  parameter
+  parameter,
+  /// Each pair perturbs the output of one decision only, `y_i + s sigma d` at a decision `i`
+  /// drawn uniformly from those of the scenario's nominal rollout; every other decision is the
+  /// policy's own. The pair's two rollouts are the nominal one up to decision i (the simulation
+  /// is deterministic), so they branch there, share that decision's tape, and their difference
+  /// measures what changing that one decision does when the policy reacts to it afterwards.
+  /// The gradient is `n J_i' d (r+ - r-) / 2 sigma`, n the nominal rollout's decision count:
+  /// unbiased for the sum over decisions, without the other decisions' noise in it.
+  branch
 };
 
 /// Options of the trainer. The defaults are the paper's update (`paper()`); `hlmpc_default()` is
@@ -261,15 +269,35 @@ class Trainer {
     const int k_count = options_.scenarios_per_update;
     const int pairs = options_.directions;
     const int per_sample = 1 + 2 * pairs;  // nominal, then + and - of each pair
+    const bool branching = options_.redecision_estimator == RedecisionEstimator::branch;
     const std::uint64_t update_seed = derive_seed(options_.seed, static_cast<std::uint64_t>(u));
     std::vector<RedecisionRollout> results(static_cast<std::size_t>(k_count) * per_sample);
-    run_parallel(results.size(), [&](MpcController<S>& w, std::size_t i) {
-      const int k = static_cast<int>(i) / per_sample, p = static_cast<int>(i) % per_sample;
+    const auto perturbation = [&](int k, int p) {
       const int pair = p == 0 ? 0 : (p - 1) % pairs;
       const double sign = p == 0 ? 0.0 : p <= pairs ? 1.0 : -1.0;
-      const std::uint64_t noise = derive_seed(derive_seed(update_seed, 2 * k + 1), pair);
-      results[i] = redecision_rollout(w, stage, scenario_seed(u, k), policy, noise, sign);
-    });
+      return Perturbation{derive_seed(derive_seed(update_seed, 2 * k + 1), pair), sign};
+    };
+    const auto run = [&](std::size_t count, auto&& index_of) {
+      run_parallel(count, [&](MpcController<S>& w, std::size_t j) {
+        const std::size_t i = index_of(j);
+        const int k = static_cast<int>(i) / per_sample, p = static_cast<int>(i) % per_sample;
+        Perturbation at = perturbation(k, p);
+        if (branching && p != 0) {
+          at.decisions = results[static_cast<std::size_t>(k) * per_sample].decisions;
+          at.only = branch_decision(at.noise, at.decisions);
+        }
+        results[i] = redecision_rollout(w, stage, scenario_seed(u, k), policy, at);
+      });
+    };
+    if (branching) {
+      // The nominal rollouts first: each pair perturbs a decision its nominal rollout reached.
+      run(k_count, [&](std::size_t k) { return k * per_sample; });
+      run(static_cast<std::size_t>(k_count) * (per_sample - 1), [&](std::size_t j) {
+        return (j / (per_sample - 1)) * per_sample + 1 + j % (per_sample - 1);
+      });
+    } else {
+      run(results.size(), [](std::size_t i) { return i; });
+    }
     rec.rollouts = static_cast<int>(results.size());
 
     std::vector<std::vector<double>> rewards(k_count);
@@ -309,11 +337,29 @@ class Trainer {
     Eigen::VectorXd score;
     Eigen::VectorXd first_z;
     Observation observation = Observation::Zero();
+    int decisions = 0;  // decisions taken in the episode
   };
+
+  // The noise of one rollout: its stream, the pair's sign (0: the nominal rollout) and, for
+  // RedecisionEstimator::branch, the one decision perturbed of the nominal rollout's count.
+  struct Perturbation {
+    std::uint64_t noise = 0;
+    double sign = 0;
+    int only = -1;  // -1: every decision
+    int decisions = 1;
+  };
+
+  // The decision a branching pair perturbs: uniform over the nominal rollout's `decisions`.
+  static int branch_decision(std::uint64_t noise, int decisions) {
+    Random r(derive_seed(noise, ~std::uint64_t{0}));
+    return std::min(decisions - 1, static_cast<int>(r.uniform() * decisions));
+  }
 
   RedecisionRollout redecision_rollout(MpcController<S>& w, const TrainingStage<Sc>& stage,
                                        std::uint64_t seed, const Policy& policy,
-                                       std::uint64_t noise, double sign) {
+                                       const Perturbation& perturbation) {
+    const std::uint64_t noise = perturbation.noise;
+    const double sign = perturbation.sign;
     Sc sc(stage.scenario, seed);
     const auto& settings = w.solver().problem().settings();
     const bool in_parameters = options_.redecision_estimator == RedecisionEstimator::parameter;
@@ -335,13 +381,19 @@ class Trainer {
     Mlp::Tape tape;
     auto decide = [&](const Observation& o, double t) {
       Eigen::VectorXd z = acting.decide(o, t, tape);
-      if (!in_parameters && sign != 0) {
+      const bool perturbed_here =
+          perturbation.only < 0 || perturbation.only == static_cast<int>(decision);
+      if (!in_parameters && sign != 0 && perturbed_here) {
         const bool held = options_.redecision_estimator == RedecisionEstimator::output_held;
         Random r(derive_seed(noise, held ? 0 : decision));
         Eigen::VectorXd d(n);
         for (int j = 0; j < n; ++j) d(j) = r.normal();
         z = policy.output_map().apply(Policy::output(tape) + sign * sigma * d, o, t);
-        out.score += policy.output_gradient(tape, d) / sigma;
+        if (perturbation.only < 0) {
+          out.score += policy.output_gradient(tape, d) / sigma;
+        } else {
+          out.score += policy.output_gradient(tape, d) * (perturbation.decisions / sigma);
+        }
       }
       if (decision++ == 0) out.first_z = z;
       return policy.layout() == LayoutKind::augmented
@@ -352,6 +404,7 @@ class Trainer {
     eo.decision_period = policy.schedule().period;
     const Episode<Model> ep = run_episode(sc, w, decide, eo);
     out.summary = {ep.outcome, ep.merged, ep.collision_speed_sq, ep.duration};
+    out.decisions = static_cast<int>(decision);
     return out;
   }
 
