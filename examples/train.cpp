@@ -109,6 +109,11 @@ hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
   }
   if (o.parameter_std) t.parameter_std = *o.parameter_std;
   if (o.speed_reference) p.speed_from_gap = *o.speed_reference == "gap";
+  if (p.speed_from_gap && !(p.schedule.redecides() && p.relative_output_map)) {
+    throw std::invalid_argument(
+        "--speed-reference gap applies to re-deciding policies with the relative output map "
+        "(--decision-period S), not to decisions held from t = 0 or the paper's map");
+  }
   if (t.central_differences && t.estimator == hlmpc::GradientEstimator::antithetic) {
     throw std::invalid_argument(
         "--central applies to --estimator coordinate, not to the antithetic estimator");

@@ -187,7 +187,7 @@ if(HLMPC_BUILD_EXAMPLES)
               "--perturbation-std;-1" "--rank-shaping;maybe" "--output-map;polar"
               "--learning-rate;0" "--decay-every;0" "--solver;simplex" "--scenarios-per-update;0"
               "--decision-period;0" "--decision-period;-1" "--redecision-estimator;newton"
-              "--parameter-std;0")
+              "--parameter-std;0" "--speed-reference;ego")
     list(GET bad 0 flag)
     string(REPLACE "--" "" name ${flag})
     list(GET bad 1 value)
@@ -200,6 +200,8 @@ if(HLMPC_BUILD_EXAMPLES)
   endforeach()
   add_test(NAME train_central_antithetic COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --central --out ${train_dir}/bad_central)
   set_tests_properties(train_central_antithetic PROPERTIES PASS_REGULAR_EXPRESSION "--central applies to --estimator coordinate")
+  add_test(NAME train_speed_reference_once COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --speed-reference gap --out ${train_dir}/bad_speed_once)
+  set_tests_properties(train_speed_reference_once PROPERTIES PASS_REGULAR_EXPRESSION "--speed-reference gap applies to re-deciding policies")
   # The per-scenario decision search: the summary's keys, and bad values.
   add_test(NAME search_short COMMAND hlmpc-search --trials 3 --seed 5 --budget 16 --population 8 --threads 2
                                     --json ${CMAKE_CURRENT_BINARY_DIR}/search_short.json)
