@@ -5,8 +5,8 @@ smoothed by an exponential moving average (degree 0.8), curriculum switches mark
     python3 scripts/plot_training.py --out fig2.png RUN_DIR [RUN_DIR ...]
 
 Each RUN_DIR holds a training.csv (and a policy.json or checkpoint.json naming the method and
-seed). Runs of the same method share a colour. Writes the PNG (temporary name, then renamed) and
-prints one summary line per run.
+seed). Runs of the same method, decision period and estimator share a colour. Writes the PNG
+(temporary name, then renamed) and prints one summary line per run.
 """
 import argparse
 import csv
@@ -26,7 +26,11 @@ def run_label(directory):
         if os.path.exists(path):
             with open(path) as f:
                 training = json.load(f).get("training", {})
-            return training.get("method", "?"), training.get("seed", "?")
+            method = training.get("method", "?")
+            period = training.get("decision_period", "once")
+            if period != "once":  # a re-deciding run: its curves get a colour of their own
+                method += f", every {period:g} s ({training.get('redecision_estimator', 'output')})"
+            return method, training.get("seed", "?")
     return os.path.basename(os.path.normpath(directory)), "?"
 
 

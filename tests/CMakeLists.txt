@@ -222,6 +222,13 @@ if(HLMPC_BUILD_EXAMPLES)
   else()
     message(STATUS "python3 with matplotlib not found: the episode plotting test is skipped")
   endif()
+  if(HLMPC_PLOT_PYTHON)
+    # Where the collisions are: MPC-HE collides in most trials, so two of six are replayed.
+    set(geometry_dir ${CMAKE_CURRENT_BINARY_DIR}/collision_geometry)
+    add_test(NAME collision_geometry
+             COMMAND bash -c "rm -rf ${geometry_dir} && $<TARGET_FILE:hlmpc-eval> --method mpc-he --trials 6 --seed 3 --threads 2 --csv ${geometry_dir} && ${HLMPC_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/collision_geometry.py --trials-csv ${geometry_dir}/trials.csv --seed 3 --method mpc-he --bin $<TARGET_FILE_DIR:hlmpc-episode> --out ${geometry_dir}/collisions.csv --limit 2")
+    set_tests_properties(collision_geometry PROPERTIES PASS_REGULAR_EXPRESSION "2 of 2: a flow car .*wrote .*collisions.csv")
+  endif()
 endif()
 
 # MPI: 2 ranks against 1 process (evaluation, training), and a rank killed mid-run.
