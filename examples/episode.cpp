@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
       std::vector<std::pair<double, Eigen::VectorXd>> decisions;  // (time, z) of each decision
       hlmpc::EpisodeOptions eo;
       eo.record = true;
+      eo.moving_goal = moving_goal_for(o);
       const hlmpc::Episode<Car> ep = with_solver(o, problem, [&](auto& solver) {
         hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
         return with_decision_source(o, problem.settings(), [&](const auto& d) {
@@ -165,6 +166,7 @@ int main(int argc, char** argv) {
       };
       const auto& ms = problem.settings();
       scene["mpc"] = std::string(hlmpc::to_string(actuation_for(o)));
+      scene["goal"] = eo.moving_goal ? "moving" : "static";
       scene["input_rate_bounds"] = {{rate(ms.input_rate_lower(0)), rate(ms.input_rate_upper(0))},
                                     {rate(ms.input_rate_lower(1)), rate(ms.input_rate_upper(1))}};
       hlmpc::write_file_atomically(dir / "scene.json", scene.dump(2) + "\n");

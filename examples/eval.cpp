@@ -71,11 +71,12 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
   const std::string sim = o.request.common.sim == "sumo"
                               ? " in SUMO (" + o.request.common.road + " road)"
                               : std::string();
-  std::printf("scenario %s%s, curriculum %d, seed %llu, mpc %s; %ld steps in %.2f s wall\n",
-              o.request.common.scenario.c_str(), sim.c_str(), o.request.common.curriculum,
-              static_cast<unsigned long long>(o.request.seed),
-              std::string(hlmpc::to_string(actuation_for(o.request.common))).c_str(), ev.steps(),
-              ev.wall_time);
+  std::printf(
+      "scenario %s%s, curriculum %d, seed %llu, mpc %s, %s goal; %ld steps in %.2f s wall\n",
+      o.request.common.scenario.c_str(), sim.c_str(), o.request.common.curriculum,
+      static_cast<unsigned long long>(o.request.seed),
+      std::string(hlmpc::to_string(actuation_for(o.request.common))).c_str(),
+      moving_goal_for(o.request.common) ? "moving" : "static", ev.steps(), ev.wall_time);
   std::printf(
       "comfort: steering rate p50/p99/max %.2f/%.2f/%.2f rad/s, jerk p99 %.1f m/s^3, %ld "
       "bound-to-bound steering reversals (%.2f per trial)\n",

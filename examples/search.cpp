@@ -106,11 +106,14 @@ int main(int argc, char** argv) {
       const hlmpc::MpcProblem<Car> problem(Car{}, mpc_settings_for<Sc>(o.common, settings));
       ProgressLine progress("scenarios", "scenarios");
       const auto t0 = std::chrono::steady_clock::now();
+      hlmpc::EpisodeOptions episode;
+      episode.moving_goal =
+          o.common.goal != "policy" && moving_goal_from_name(o.common.goal, "--goal");
       const auto results = with_solver(o.common, problem, [&](const auto& solver) {
         return hlmpc::search_decisions<hlmpc::AugmentedLayout, Sc>(
             settings, solver, hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), o.search,
             o.trials, o.seed, threads_for(o.common.sim, o.threads),
-            [&](int done, int total) { progress.update(done, total); });
+            [&](int done, int total) { progress.update(done, total); }, episode);
       });
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -172,6 +172,14 @@ hlmpc::Actuation training_actuation(const TrainOptions& o) {
                                   : hlmpc::actuation_from_name(o.common.mpc, "--mpc");
 }
 
+// Whether this run trains with the moving goal: --goal, or a fine-tuned policy's own ("policy"
+// without one: the paper's static goal).
+bool training_moving_goal(const TrainOptions& o) {
+  if (o.common.goal != "policy") return moving_goal_from_name(o.common.goal, "--goal");
+  if (o.fine_tune_from.empty()) return false;
+  return moving_goal_of(hlmpc::load_policy(fs::path(o.fine_tune_from) / "policy.json"));
+}
+
 nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerPreset& p,
                                     const std::vector<int>& updates,
                                     const std::vector<std::string>& names, long done,
@@ -199,7 +207,6 @@ nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerP
           {"decision_period",
            p.schedule.redecides() ? nlohmann::json(p.schedule.period) : nlohmann::json("once")},
           {"redecision_estimator", redecision_estimator_name(t.redecision_estimator)},
-          {"speed_reference", p.speed_from_gap ? "gap" : "absolute"},
           {"parameter_std", t.parameter_std},
           {"central_differences", t.central_differences},
           {"scenarios_per_update", t.scenarios_per_update},
@@ -213,9 +220,13 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
   nlohmann::json j = training_json_fields(o, p, updates, names, done, t);
   // Recorded where it is not the paper's, so that the paper's runs write the files they wrote
   // before input-rate bounds existed (actuation_of reads a missing key as the paper's).
+  // The same for the moving goal and the gap-speed reference (moving_goal_of and the resume
+  // check read a missing key as the paper's static goal and the absolute speed).
   if (training_actuation(o) != hlmpc::Actuation::paper) {
     j["mpc"] = std::string(hlmpc::to_string(training_actuation(o)));
   }
+  if (training_moving_goal(o)) j["goal"] = "moving";
+  if (p.speed_from_gap) j["speed_reference"] = "gap";
   return j;
 }
 
@@ -284,16 +295,26 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     for (const auto& [key, value] : expected.items()) {
       if (key == "updates_done" || key == "stage_names") continue;
       // Checkpoints written before decisions were re-decided lack these keys: they decided once.
-      const nlohmann::json before_redecisions =
-          key == "decision_period"        ? nlohmann::json("once")
-          : key == "redecision_estimator" ? nlohmann::json("output")
-          : key == "parameter_std"        ? nlohmann::json(0.02)
-          : key == "speed_reference"      ? nlohmann::json("absolute")
-                                          : nlohmann::json();
+      const nlohmann::json before_redecisions = key == "decision_period" ? nlohmann::json("once")
+                                                : key == "redecision_estimator"
+                                                    ? nlohmann::json("output")
+                                                : key == "parameter_std" ? nlohmann::json(0.02)
+                                                                         : nlohmann::json();
       const nlohmann::json got = state->training.value(key, before_redecisions);
       if (got != expected[key]) {
         throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
                                     got.dump() + ", this run's is " + expected[key].dump());
+      }
+    }
+    // Keys recorded only where they differ from the paper: a checkpoint that has one this run
+    // lacks is a mismatch too.
+    for (const auto& [key, fallback] :
+         {std::pair<const char*, const char*>{"goal", "static"}, {"speed_reference", "absolute"}}) {
+      const std::string got = state->training.value(key, fallback);
+      const std::string want = expected.value(key, fallback);
+      if (got != want) {
+        throw std::invalid_argument("--resume " + o.resume + ": the checkpoint's " + key + " is " +
+                                    got + ", this run's is " + want);
       }
     }
     if (actuation_of(*state) != training_actuation(o)) {
@@ -351,6 +372,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
   hlmpc::TrainerOptions to = preset.trainer;
   to.seed = o.seed;
   to.threads = threads_for(o.common.sim, o.threads);
+  to.episode.moving_goal = training_moving_goal(o);
 #if HLMPC_HAVE_MPI
   if (world && world->size() > 1) {
     if (state->policy.schedule().redecides()) {

@@ -123,7 +123,8 @@ py::object solve(const py::object& instance, const std::optional<std::string>& s
 programs::CommonOptions common_options(const std::string& method, const std::string& scenario,
                                        int curriculum, const std::optional<std::string>& solver,
                                        const std::optional<std::string>& policy,
-                                       const std::string& mpc = "policy") {
+                                       const std::string& mpc = "policy",
+                                       const std::string& goal = "policy") {
   const auto& names = programs::method_names();
   const auto m = names.find(method);
   if (m == names.end()) {
@@ -143,8 +144,12 @@ programs::CommonOptions common_options(const std::string& method, const std::str
   if (mpc != "paper" && mpc != "rate-limited" && mpc != "policy") {
     throw py::value_error("mpc = \"" + mpc + "\": must be paper, rate-limited or policy");
   }
+  if (goal != "static" && goal != "moving" && goal != "policy") {
+    throw py::value_error("goal = \"" + goal + "\": must be static, moving or policy");
+  }
   programs::CommonOptions o;
   o.mpc = mpc;
+  o.goal = goal;
   o.method = m->second;
   o.scenario = scenario;
   o.curriculum = curriculum;
@@ -165,9 +170,10 @@ std::string decision_period_text(const py::object& period) {
 py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
                     const std::optional<std::string>& policy, int curriculum,
                     const std::string& scenario, const std::optional<std::string>& solver,
-                    int threads, const py::object& decision_period, const std::string& mpc) {
+                    int threads, const py::object& decision_period, const std::string& mpc,
+                    const std::string& goal) {
   programs::EvaluationRequest r;
-  r.common = common_options(method, scenario, curriculum, solver, policy, mpc);
+  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal);
   r.common.decision_period = decision_period_text(decision_period);
   if (r.common.decision_period != "policy") {
     try {
@@ -232,6 +238,7 @@ class LaneChangeEnv {
       const hlmpc::Observation obs = hlmpc::observe(sc, sc.ego_start());
       hlmpc::EpisodeOptions eo;
       eo.record = record;
+      eo.moving_goal = programs::moving_goal_for(options_);
       Result r;
       r.episode = programs::with_solver(options_, problem, [&](auto& solver) {
         hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
@@ -255,8 +262,8 @@ class LaneChangeEnv {
  public:
   LaneChangeEnv(const std::string& scenario, int curriculum,
                 const std::optional<std::string>& solver, const std::string& layout,
-                const std::string& mpc)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc)) {
+                const std::string& mpc, const std::string& goal)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)) {
     if (layout != "augmented" && layout != "se3") {
       throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
     }
@@ -384,8 +391,8 @@ class DecisionEnv {
  public:
   DecisionEnv(const std::string& scenario, int curriculum, const py::object& decision_period,
               const std::optional<std::string>& solver, const std::string& layout,
-              const std::string& mpc)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc)) {
+              const std::string& mpc, const std::string& goal)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)) {
     if (layout != "augmented" && layout != "se3") {
       throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
     }
@@ -395,6 +402,7 @@ class DecisionEnv {
                              ? programs::parse_decision_period(decision_period.cast<std::string>())
                              : decision_period.cast<double>();
     eo.collision_weight = curriculum == 3 ? 2.0 : 1.0;
+    eo.episode.moving_goal = programs::moving_goal_for(options_);
     options_env_ = eo;
     auto make = [&](auto* tag, const auto& settings) {
       using Sc = std::remove_pointer_t<decltype(tag)>;
@@ -583,24 +591,27 @@ PYBIND11_MODULE(hlmpc, m) {
         py::arg("policy") = py::none(), py::arg("curriculum") = 3, py::arg("scenario") = "paper",
         py::arg("solver") = py::none(), py::arg("threads") = 0,
         py::arg("decision_period") = "policy", py::arg("mpc") = "policy",
+        py::arg("goal") = "policy",
         "Evaluates a method (mpc-he, mpc-crl, mpc-rl, mpc-se3-crl) over `trials` seeded "
         "closed-loop trials, as hlmpc-eval does: the same numbers and the keys of its --json "
         "summary, plus trial_outcomes and trial_durations (per trial, in order). A learned "
         "method without `policy` uses its shipped policy. decision_period: 'policy' (the "
         "policy file's), 'once', or seconds; mpc: 'paper', 'rate-limited' (input-rate bounds, "
-        "docs/mpc.md) or 'policy' (the one the policy was trained with).");
+        "docs/mpc.md) or 'policy' (the one the policy was trained with); goal: 'static' (the "
+        "paper's), 'moving' (docs/mpc.md) or 'policy' (the policy's; static for mpc-he).");
 
   py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
                             "The lane-change world for episodic RL: reset(seed) gives the "
                             "initial observation, rollout(z) runs the closed loop with decision "
                             "z, rollouts(zs, seeds) runs many in C++ threads (GIL released).")
       .def(py::init<const std::string&, int, const std::optional<std::string>&, const std::string&,
-                    const std::string&>(),
+                    const std::string&, const std::string&>(),
            py::arg("scenario") = "paper", py::arg("curriculum") = 3, py::arg("solver") = py::none(),
-           py::arg("layout") = "augmented", py::arg("mpc") = "policy",
+           py::arg("layout") = "augmented", py::arg("mpc") = "policy", py::arg("goal") = "policy",
            "scenario: paper or reference; curriculum 1-3; solver: active-set (default) or "
            "structured; layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, "
-           "rate-limited, or policy (the programs' default for MPC-HE).")
+           "rate-limited, or policy (the programs' default for MPC-HE); goal: static, moving "
+           "(docs/mpc.md) or policy (static, the programs' default for MPC-HE).")
       .def("reset", &LaneChangeEnv::reset, py::arg("seed"),
            "Draws the scenario of `seed` (hlmpc-eval's trial i uses trial_seed(seed, i)); "
            "returns the initial observation (10,).")
@@ -626,14 +637,15 @@ PYBIND11_MODULE(hlmpc, m) {
       "info['outcome'] is success, collision or timeout when it ends. A policy's decide(obs[:10], "
       "obs[10]) at every step gives the episode hlmpc-eval runs (docs/python.md).")
       .def(py::init<const std::string&, int, const py::object&, const std::optional<std::string>&,
-                    const std::string&, const std::string&>(),
+                    const std::string&, const std::string&, const std::string&>(),
            py::arg("scenario") = "paper", py::arg("curriculum") = 3,
            py::arg("decision_period") = 0.5, py::arg("solver") = py::none(),
-           py::arg("layout") = "augmented", py::arg("mpc") = "policy",
+           py::arg("layout") = "augmented", py::arg("mpc") = "policy", py::arg("goal") = "policy",
            "scenario: paper or reference; curriculum 1-3 (c_c of R_LC: 2 in 3, else 1); "
            "decision_period: seconds or 'once'; solver: active-set (default) or structured; "
            "layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, rate-limited, or policy "
-           "(the programs' default for MPC-HE).")
+           "(the programs' default for MPC-HE); goal: static, moving (docs/mpc.md) or policy "
+           "(static).")
       .def("reset", &DecisionEnv::reset, py::kw_only(), py::arg("seed"),
            "Starts the episode of scenario seed `seed` (hlmpc-eval's trial i plays "
            "trial_seed(seed, i)); returns (obs, info).")

@@ -67,6 +67,22 @@ def test_evaluate_reports_comfort_and_takes_the_mpc():
         hlmpc.evaluate("mpc-he", trials=1, seed=5, mpc="fast")
 
 
+def test_the_goal_is_static_by_default_and_moves_on_request():
+    static = hlmpc.evaluate("mpc-he", trials=4, seed=5)
+    moving = hlmpc.evaluate("mpc-he", trials=4, seed=5, goal="moving")
+    assert static["goal"] == "static" and moving["goal"] == "moving"
+    again = hlmpc.evaluate("mpc-he", trials=4, seed=5, goal="static")
+    assert again["trial_durations"] == static["trial_durations"]
+    assert static["trial_durations"] != moving["trial_durations"]
+    env = hlmpc.LaneChangeEnv(goal="moving")
+    env.reset(5)
+    assert env.rollout(np.zeros(13))["outcome"] in ("success", "collision", "timeout")
+    with pytest.raises(ValueError, match="goal"):
+        hlmpc.evaluate("mpc-he", trials=1, seed=5, goal="ahead")
+    with pytest.raises(ValueError, match="goal"):
+        hlmpc.DecisionEnv(goal="ahead")
+
+
 def test_solve_accepts_numpy_arrays():
     with open(INSTANCE) as f:
         instance = json.load(f)

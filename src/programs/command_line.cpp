@@ -70,6 +70,12 @@ void add_mpc_option(CLI::App& app, CommonOptions& o) {
                      std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)")
       ->check(CLI::IsMember({"paper", "rate-limited", "policy"}))
       ->capture_default_str();
+  app.add_option("--goal", o.goal,
+                 "the MPC's goal over the horizon: static (the paper: the gap's centre now, at "
+                 "every stage), moving (moving on at the gap's current speed, docs/mpc.md), or "
+                 "policy (the one the policy was trained with; static for mpc-he)")
+      ->check(CLI::IsMember({"static", "moving", "policy"}))
+      ->capture_default_str();
 }
 
 }  // namespace programs

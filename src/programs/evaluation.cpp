@@ -59,6 +59,7 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
                        {"p99", 1e3 * ev.solve_time_quantile(0.99)},
                        {"max", 1e3 * ev.solve_time_quantile(1.0)}};
   j["mpc"] = std::string(hlmpc::to_string(actuation_for(r.common)));
+  j["goal"] = moving_goal_for(r.common) ? "moving" : "static";
   // Comfort over every closed-loop step (docs/scenario.md): the bound-to-bound steering of the
   // paper's MPC shows here.
   j["comfort"] = {{"steering_rate_rad_s",

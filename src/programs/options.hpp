@@ -78,7 +78,26 @@ struct CommonOptions {
   /// The MPC's actuation: "paper", "rate-limited", or "policy": the one the policy was trained
   /// with (recorded in its file; "paper" for files that do not say), default_actuation for MPC-HE.
   std::string mpc = "policy";
+  /// The MPC's goal over the horizon: "static" (the paper: the gap's centre now, at every
+  /// stage), "moving" (moving on at the gap's current speed), or "policy": the one the policy was
+  /// trained with ("static" for files that do not say, and for MPC-HE).
+  std::string goal = "policy";
 };
+
+/// Whether a goal name means the moving goal; throws std::invalid_argument naming `field`.
+inline bool moving_goal_from_name(const std::string& name, const char* field) {
+  if (name == "moving") return true;
+  if (name == "static") return false;
+  throw std::invalid_argument(std::string(field) + " = \"" + name +
+                              "\": expected \"static\" or \"moving\"");
+}
+
+/// Whether a policy file was trained with the moving goal (its training record's "goal").
+inline bool moving_goal_of(const hlmpc::PolicyFile& file) {
+  const auto it = file.training.find("goal");
+  if (it == file.training.end() || !it->is_string()) return false;
+  return moving_goal_from_name(it->get<std::string>(), "policy training.goal");
+}
 
 /// The actuation a policy file was trained with (its training record's "mpc"; "paper" when the
 /// file does not say, as every file written before input-rate bounds existed).
@@ -131,6 +150,13 @@ inline std::string policy_path(const CommonOptions& o, bool announce) {
                  display_name(o.method).c_str(), path.c_str());
   }
   return path;
+}
+
+/// Whether the options run the MPC with the moving goal (--goal; "policy" reads the policy file).
+inline bool moving_goal_for(const CommonOptions& o) {
+  if (o.goal != "policy") return moving_goal_from_name(o.goal, "--goal");
+  if (o.method == Method::he) return false;
+  return moving_goal_of(hlmpc::load_policy(policy_path(o, false)));
 }
 
 /// The actuation the options run the MPC with (--mpc; "policy" reads the policy file).

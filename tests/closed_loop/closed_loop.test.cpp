@@ -396,3 +396,24 @@ TEST_CASE("files are written atomically and a failed write leaves nothing behind
   CHECK(files == 1);
   fs::remove_all(dir);
 }
+
+TEST_CASE("a moving goal: the runner moves the MPC's goal on at the gap's current speed") {
+  const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
+  hlmpc::StructuredSolver<Car> solver(hlmpc::MpcProblem<Car>(
+      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(settings)));
+  hlmpc::MpcController<hlmpc::StructuredSolver<Car>> controller(solver);
+  auto first_plan_end = [&](bool moving) {
+    hlmpc::LaneChangeScenario scenario(settings, 4);
+    hlmpc::EpisodeOptions options;
+    options.record = true;
+    options.moving_goal = moving;
+    const auto ep = hlmpc::run_episode(scenario, controller, hlmpc::TrackingTerm<Car>{}, options);
+    REQUIRE(!ep.log.empty());
+    REQUIRE(ep.log.front().chance.speed > 1.0);
+    return ep.log.front().plan(0, ep.log.front().plan.cols() - 1);
+  };
+  const double held = first_plan_end(false);
+  const double moving = first_plan_end(true);
+  CHECK(moving > held + 1.0);  // the plan follows the gap to where it will be
+  CHECK(first_plan_end(true) == moving);
+}

@@ -331,3 +331,41 @@ TEST_CASE("structured solver without the second-order corrector: fewer cold iter
   // instance 7 stops at the 200-iteration cap).
   CHECK(iterations_without < iterations_with);
 }
+
+TEST_CASE("a moving goal: every stage's goal moves on, and the solvers optimise that cost") {
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::MpcInstance<Car> in = he_like_instance(problem.settings());
+  const double dt = problem.settings().dt;
+  CHECK(in.goal_at(7, dt) == in.x_goal);  // zero velocity: the paper's goal at every stage
+  hlmpc::MpcInstance<Car> moving = in;
+  moving.goal_velocity(0) = in.x_goal(3);  // on at the goal's own speed, 2 m/s
+  CHECK(moving.goal_at(0, dt) == in.x_goal);
+  CHECK(moving.goal_at(10, dt)(0) == doctest::Approx(in.x_goal(0) + 2.0));
+  CHECK(moving.goal_at(10, dt).tail<5>() == in.x_goal.tail<5>());
+  moving.goal_velocity(0) = NAN;
+  CHECK_THROWS_WITH_AS(moving.validate(), doctest::Contains("goal_velocity"),
+                       hlmpc::invalid_argument);
+  moving.goal_velocity(0) = in.x_goal(3);
+
+  hlmpc::StructuredSolver<Car> structured(problem);
+  hlmpc::ActiveSetSolver<Car> active_set(problem);
+  const auto fixed = structured.solve(in);
+  REQUIRE(fixed.status == hlmpc::Status::converged);
+  for (const auto* r : {&structured.solve(moving), &active_set.solve(moving)}) {
+    REQUIRE(r->status == hlmpc::Status::converged);
+    // Both the cost and its gradient (by finite differences of problem.cost) are the moving
+    // goal's: the solvers' own derivatives read the same goal at each stage.
+    CHECK(r->cost == doctest::Approx(problem.cost(moving, r->x, r->u)).epsilon(1e-12));
+    CHECK(hlmpc_test::projected_gradient(problem, moving, r->u) < 1e-6);
+    // The goal ahead pulls the plan further along than the goal held still.
+    CHECK(r->x(0, problem.horizon()) > fixed.x(0, problem.horizon()) + 1.0);
+  }
+  // SLSQP started at the structured optimum agrees that it is a local optimum.
+  const auto& a = structured.solve(moving);
+  hlmpc::NloptSolver<Car> slsqp(problem);
+  slsqp.set_start(a.u);
+  const auto& b = slsqp.solve(moving, hlmpc::WarmStart::previous);
+  REQUIRE(b.usable());
+  CHECK(b.cost >= a.cost * (1 - 1e-6));
+  CHECK(b.cost <= a.cost * (1 + 1e-6));
+}

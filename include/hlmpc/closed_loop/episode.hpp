@@ -84,6 +84,10 @@ struct EpisodeOptions {
   /// (the default): once per episode, the paper's protocol. A period below the MPC step
   /// decides at every step.
   double decision_period = std::numeric_limits<double>::infinity();
+  /// The MPC's goal over the horizon: false (the paper), the goal read at this step at every
+  /// stage; true, the goal moving on at its current velocity (a constant-velocity prediction
+  /// of the gap, MpcInstance::goal_velocity).
+  bool moving_goal = false;
 };
 
 /// One step of a recorded episode: the state at `time`, what was applied from it, and the scene.
@@ -189,7 +193,12 @@ class EpisodeStepper {
     const MpcProblem<Model>& problem = controller_.problem();
     const double dt = problem.settings().dt;
     in_.t = scenario_.time();
-    in_.x_goal = state_at<Model>(scenario_.goal());
+    const Pose goal = scenario_.goal();
+    in_.x_goal = state_at<Model>(goal);
+    if (options_.moving_goal) {
+      in_.goal_velocity.setZero();
+      in_.goal_velocity(0) = goal.speed;  // Pose::speed is longitudinal
+    }
     ControlStep<Model> step = controller_.control(in_);
     ep_.solve_times.push_back(step.solve_time);
     ep_.statuses.push_back(step.status);

@@ -116,7 +116,8 @@ JsonInstance<M> read_instance(const nlohmann::json& j, const MpcSettings<M>& set
                                 "max_iterations",
                                 "mpc",
                                 "input_rate_lower",
-                                "input_rate_upper"};
+                                "input_rate_upper",
+                                "goal_velocity"};
   for (const auto& item : j.items()) {
     bool ok = false;
     for (const char* k : known) ok = ok || item.key() == k;
@@ -130,6 +131,9 @@ JsonInstance<M> read_instance(const nlohmann::json& j, const MpcSettings<M>& set
   in.x0 = detail::read_vector<M::nx>(j, "x0", where);
   in.x_goal = detail::read_vector<M::nx>(j, "x_goal", where);
   if (j.contains("u_prev")) in.u_prev = detail::read_vector<M::nu>(j, "u_prev", where);
+  if (j.contains("goal_velocity")) {
+    in.goal_velocity = detail::read_vector<M::nx>(j, "goal_velocity", where);
+  }
   if (j.contains("t")) {
     if (!j["t"].is_number())
       throw invalid_argument(where + "t = " + j["t"].dump() + ": expected a number");

@@ -132,12 +132,13 @@ DecisionSearchResult search_decision(const typename Sc::Settings& settings,
 
 /// The search for each of `trials` scenarios of an evaluation seeded with `seed` (trial i plays
 /// `trial_seed(seed, i)`, the scenarios `evaluate` plays), on `threads` threads with copies of
-/// `solver`. Results are in trial order and independent of the thread count.
+/// `solver`, each episode run with `episode`. Results are in trial order and independent of the
+/// thread count.
 template <class Layout, Scenario Sc, Solver S>
 std::vector<DecisionSearchResult> search_decisions(
     const typename Sc::Settings& settings, const S& solver, const OutputMap& map,
     const DecisionSearchOptions& options, int trials, std::uint64_t seed, int threads = 0,
-    const std::function<void(int, int)>& progress = {}) {
+    const std::function<void(int, int)>& progress = {}, const EpisodeOptions& episode = {}) {
   detail::require(trials >= 0, "trials", trials, "must be non-negative");
   settings.validate();
   options.validate();
@@ -148,7 +149,7 @@ std::vector<DecisionSearchResult> search_decisions(
   pool.for_each(results.size(), [&](MpcController<S>& controller, std::size_t i) {
     const std::uint64_t scenario = trial_seed(seed, static_cast<int>(i));
     results[i] = search_decision<Layout, Sc>(settings, scenario, controller, map, options,
-                                             derive_seed(scenario, 0x736561726368ull));
+                                             derive_seed(scenario, 0x736561726368ull), episode);
     if (progress) {
       std::lock_guard lock(progress_mutex);
       progress(++finished, trials);

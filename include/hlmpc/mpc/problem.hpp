@@ -77,7 +77,7 @@ class MpcProblem {
 
   /// Stage cost of state x_k (with tracking weight) at stage k < N, without the input terms.
   double state_cost(const MpcInstance<M>& in, int k, const State<M>& x) const {
-    const State<M> dg = x - in.x_goal;
+    const State<M> dg = x - in.goal_at(k, settings_.dt);
     double c = dg.dot(settings_.state_weight.cwiseProduct(dg));
     if (k < settings_.horizon) {
       const State<M> dt = x - in.tracking.reference;

@@ -36,12 +36,22 @@ struct MpcInstance {
   double t = 0.0;                      ///< episode time of this solve [s]
   State<M> x_goal = State<M>::Zero();  ///< x_g
   TrackingTerm<M> tracking;            ///< the learned tracking term
+  /// How x_g moves over the horizon, per second: stage k's goal is `x_goal + k dt
+  /// goal_velocity`. Zero (the default): the paper's goal, the same at every stage.
+  State<M> goal_velocity = State<M>::Zero();
+
+  /// The goal of stage k of a horizon with step dt [s].
+  State<M> goal_at(int k, double dt) const {
+    if ((goal_velocity.array() == 0).all()) return x_goal;
+    return x_goal + (k * dt) * goal_velocity;
+  }
 
   /// Throws hlmpc::invalid_argument when an entry is not finite or a weight is negative.
   void validate() const {
     detail::require_finite_entries(x0, "x0");
     detail::require_finite_entries(u_prev, "u_prev");
     detail::require_finite_entries(x_goal, "x_goal");
+    detail::require_finite_entries(goal_velocity, "goal_velocity");
     detail::require_finite_entries(tracking.reference, "tracking.reference");
     detail::require_finite_entries(tracking.weight_max, "tracking.weight_max");
     detail::require(std::isfinite(t), "t", t, "must be finite");

@@ -143,7 +143,7 @@ class IpoptNlp : public Ipopt::TNLP {
     for (int k = 1; k <= n_; ++k) {
       const State<M> x = state(w, k);
       const State<M> gx =
-          2.0 * s.state_weight.cwiseProduct(x - in_.x_goal) +
+          2.0 * s.state_weight.cwiseProduct(x - in_.goal_at(k, s.dt)) +
           2.0 * problem_.tracking_weight(in_, k).cwiseProduct(x - in_.tracking.reference);
       for (int i = 0; i < nx; ++i) g[x_index(k) + i] = gx(i);
       g[s_index(k)] = s.road_penalty;

@@ -353,7 +353,7 @@ class NloptSolver {
 
   State<M> state_gradient(int k, const State<M>& x) const {
     const auto& set = problem_.settings();
-    State<M> g = 2.0 * set.state_weight.cwiseProduct(x - in_->x_goal) +
+    State<M> g = 2.0 * set.state_weight.cwiseProduct(x - in_->goal_at(k, set.dt)) +
                  2.0 * problem_.tracking_weight(*in_, k).cwiseProduct(x - in_->tracking.reference);
     if (penalty_in_objective_ && k >= 1) {
       const double py = x(M::lateral_position_index);

@@ -105,7 +105,7 @@ class ActiveSetLineSearch {
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
       const Uv* before = k == n ? nullptr : k == 0 ? &in_.u_prev : &stages_[k - 1].u_trial;
-      add_trial_stage_cost(value, set, in_, s, before);
+      add_trial_stage_cost(value, set, in_, k, s, before);
       if (k >= 1) value += set.road_penalty * problem_.road_violation(s.x_trial(iy));
     }
     return std::isfinite(value) ? value : std::numeric_limits<double>::infinity();

@@ -92,7 +92,7 @@ class InteriorPointLineSearch {
     for (int k = 0; k <= n; ++k) {
       const Stage& s = stages_[k];
       const Uv* before = k == n ? nullptr : k == 0 ? &in_.u_prev : &stages_[k - 1].u_trial;
-      add_trial_stage_cost(value, set, in_, s, before);
+      add_trial_stage_cost(value, set, in_, k, s, before);
       if (k < n) {
         // One logarithm of the product of the distances (each in (0, range]) instead of 2 nu.
         const double product =

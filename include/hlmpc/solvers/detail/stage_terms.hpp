@@ -18,7 +18,7 @@ void stage_cost_derivatives(const MpcSettings<M>& set, const MpcInstance<M>& in,
   for (int k = 0; k <= n; ++k) {
     auto& s = stages[k];
     const State<M>& w = s.tracking_weight;
-    s.gx_cost = 2.0 * set.state_weight.cwiseProduct(s.x - in.x_goal) +
+    s.gx_cost = 2.0 * set.state_weight.cwiseProduct(s.x - in.goal_at(k, set.dt)) +
                 2.0 * w.cwiseProduct(s.x - in.tracking.reference);
     s.hxx = 2.0 * (set.state_weight + w);
     if (k < n) {
@@ -67,9 +67,9 @@ void stage_dynamics_curvature(const M& model, double dt, Stages& stages) {
 // Adds the cost of stage k of a trial point (x_trial, u_trial; no input term at the terminal
 // stage) to `value`.
 template <class M, class Stage>
-void add_trial_stage_cost(double& value, const MpcSettings<M>& set, const MpcInstance<M>& in,
+void add_trial_stage_cost(double& value, const MpcSettings<M>& set, const MpcInstance<M>& in, int k,
                           const Stage& s, const Input<M>* before) {
-  const State<M> dg = s.x_trial - in.x_goal;
+  const State<M> dg = s.x_trial - in.goal_at(k, set.dt);
   const State<M> dt = s.x_trial - in.tracking.reference;
   value += dg.dot(set.state_weight.cwiseProduct(dg)) + dt.dot(s.tracking_weight.cwiseProduct(dt));
   if (before != nullptr) {
