@@ -200,6 +200,11 @@ if(HLMPC_BUILD_EXAMPLES)
   endforeach()
   add_test(NAME train_central_antithetic COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --central --out ${train_dir}/bad_central)
   set_tests_properties(train_central_antithetic PROPERTIES PASS_REGULAR_EXPRESSION "--central applies to --estimator coordinate")
+  # A run trained with the moving goal records it, its policy is evaluated with it by default,
+  # and its checkpoint is not continued with the static goal.
+  add_test(NAME train_goal_recorded_and_checked
+           COMMAND bash -c "rm -rf ${train_dir}/goal && $<TARGET_FILE:hlmpc-train> --method mpc-crl --updates 1,1,1 --goal moving --threads 2 --out ${train_dir}/goal && $<TARGET_FILE:hlmpc-eval> --method mpc-crl --policy ${train_dir}/goal/policy.json --trials 2 --threads 2 && $<TARGET_FILE:hlmpc-train> --method mpc-crl --updates 1,1,1 --goal static --threads 2 --out ${train_dir}/goal --resume ${train_dir}/goal")
+  set_tests_properties(train_goal_recorded_and_checked PROPERTIES PASS_REGULAR_EXPRESSION "mpc paper, moving goal.*the checkpoint's goal is moving, this run's is static")
   add_test(NAME train_speed_reference_once COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --speed-reference gap --out ${train_dir}/bad_speed_once)
   set_tests_properties(train_speed_reference_once PROPERTIES PASS_REGULAR_EXPRESSION "--speed-reference gap applies to re-deciding policies")
   # The per-scenario decision search: the summary's keys, and bad values.
