@@ -107,8 +107,9 @@ int main(int argc, char** argv) {
       ProgressLine progress("scenarios", "scenarios");
       const auto t0 = std::chrono::steady_clock::now();
       hlmpc::EpisodeOptions episode;
-      episode.moving_goal =
-          o.common.goal != "policy" && moving_goal_from_name(o.common.goal, "--goal");
+      episode.moving_goal = o.common.goal == "policy"
+                                ? default_moving_goal
+                                : moving_goal_from_name(o.common.goal, "--goal");
       const auto results = with_solver(o.common, problem, [&](const auto& solver) {
         return hlmpc::search_decisions<hlmpc::AugmentedLayout, Sc>(
             settings, solver, hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), o.search,

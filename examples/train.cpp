@@ -173,10 +173,10 @@ hlmpc::Actuation training_actuation(const TrainOptions& o) {
 }
 
 // Whether this run trains with the moving goal: --goal, or a fine-tuned policy's own ("policy"
-// without one: the paper's static goal).
+// without one: the preset's, moving for hlmpc, static for paper).
 bool training_moving_goal(const TrainOptions& o) {
   if (o.common.goal != "policy") return moving_goal_from_name(o.common.goal, "--goal");
-  if (o.fine_tune_from.empty()) return false;
+  if (o.fine_tune_from.empty()) return learner_for(o).trainer.episode.moving_goal;
   return moving_goal_of(hlmpc::load_policy(fs::path(o.fine_tune_from) / "policy.json"));
 }
 

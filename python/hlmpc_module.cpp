@@ -18,6 +18,7 @@
 #include "hlmpc/learning/curriculum.hpp"
 #include "hlmpc/learning/presets.hpp"
 #include "programs/evaluation.hpp"
+#include "programs/mpc_defaults.hpp"
 #include "programs/solve.hpp"
 
 namespace py = pybind11;
@@ -519,7 +520,11 @@ void save_policy(const std::string& path, const hlmpc::PolicyFile& f, bool with_
 
 hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
                              const std::vector<int>& hidden, const std::string& output_map,
-                             const std::string& scenario, const py::object& decision_period) {
+                             const std::string& scenario, const py::object& decision_period,
+                             const std::string& goal) {
+  if (goal != "static" && goal != "moving") {
+    throw py::value_error("goal = \"" + goal + "\": must be static or moving");
+  }
   if (layout != "augmented" && layout != "se3") {
     throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
   }
@@ -556,7 +561,10 @@ hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
       hlmpc::Policy::create(kind, norm, seed, preset.output_map(kind, lane_y), hidden);
   policy.set_schedule(schedule);
   const auto np = policy.network().parameters().size();
-  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json::object(), false};
+  // The goal it is trained for travels with the file, as hlmpc-train's do, so that hlmpc-eval's
+  // --goal policy evaluates it with that goal.
+  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json{{"goal", goal}},
+                           false};
 }
 
 }  // namespace
@@ -598,7 +606,7 @@ PYBIND11_MODULE(hlmpc, m) {
         "method without `policy` uses its shipped policy. decision_period: 'policy' (the "
         "policy file's), 'once', or seconds; mpc: 'paper', 'rate-limited' (input-rate bounds, "
         "docs/mpc.md) or 'policy' (the one the policy was trained with); goal: 'static' (the "
-        "paper's), 'moving' (docs/mpc.md) or 'policy' (the policy's; static for mpc-he).");
+        "paper's), 'moving' (docs/mpc.md) or 'policy' (the policy's; moving for mpc-he).");
 
   py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
                             "The lane-change world for episodic RL: reset(seed) gives the "
@@ -610,8 +618,8 @@ PYBIND11_MODULE(hlmpc, m) {
            py::arg("layout") = "augmented", py::arg("mpc") = "policy", py::arg("goal") = "policy",
            "scenario: paper or reference; curriculum 1-3; solver: active-set (default) or "
            "structured; layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, "
-           "rate-limited, or policy (the programs' default for MPC-HE); goal: static, moving "
-           "(docs/mpc.md) or policy (static, the programs' default for MPC-HE).")
+           "rate-limited, or policy (the programs' default for MPC-HE); goal: static (the "
+           "paper's), moving (docs/mpc.md) or policy (moving, the programs' default for MPC-HE).")
       .def("reset", &LaneChangeEnv::reset, py::arg("seed"),
            "Draws the scenario of `seed` (hlmpc-eval's trial i uses trial_seed(seed, i)); "
            "returns the initial observation (10,).")
@@ -644,8 +652,8 @@ PYBIND11_MODULE(hlmpc, m) {
            "scenario: paper or reference; curriculum 1-3 (c_c of R_LC: 2 in 3, else 1); "
            "decision_period: seconds or 'once'; solver: active-set (default) or structured; "
            "layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, rate-limited, or policy "
-           "(the programs' default for MPC-HE); goal: static, moving (docs/mpc.md) or policy "
-           "(static).")
+           "(the programs' default for MPC-HE); goal: static (the paper's), moving (docs/mpc.md) "
+           "or policy (moving, the programs' default for MPC-HE).")
       .def("reset", &DecisionEnv::reset, py::kw_only(), py::arg("seed"),
            "Starts the episode of scenario seed `seed` (hlmpc-eval's trial i plays "
            "trial_seed(seed, i)); returns (obs, info).")
@@ -724,12 +732,14 @@ PYBIND11_MODULE(hlmpc, m) {
   m.def("new_policy", &new_policy, py::arg("layout") = "augmented", py::arg("seed") = 1,
         py::arg("hidden") = std::vector<int>{128, 128, 128, 128},
         py::arg("output_map") = "relative", py::arg("scenario") = "paper",
-        py::arg("decision_period") = "once",
+        py::arg("decision_period") = "once", py::arg("goal") = programs::default_goal_name,
         "A freshly initialised policy as hlmpc-train starts one: the observation normalisation "
         "of the three curricula, the output map (relative: hlmpc's; paper: the affine one), "
         "PyTorch-style initialisation from `seed`; decision_period (seconds, or 'once') makes "
         "a re-deciding policy (the ego observation frame and OutputMap::reactive, "
-        "docs/learning.md).");
+        "docs/learning.md); goal ('moving', the programs' default, or 'static') is recorded in "
+        "its training record, so that the programs evaluate it with that goal: train it with "
+        "the same (the environments' goal='policy' is moving).");
   m.def("load_policy", &load_policy, py::arg("path"),
         "Reads and checks a policy file (hlmpc-train's format, docs/learning.md).");
   m.def("save_policy", &save_policy, py::arg("path"), py::arg("policy"),

@@ -53,6 +53,7 @@ def main():
     p.add_argument("--method", default="mpc-crl")
     p.add_argument("--policy", help="the evaluation's --policy (default: the shipped one)")
     p.add_argument("--decision-period", default="policy")
+    p.add_argument("--goal", default="policy", help="the evaluation's --goal")
     p.add_argument("--limit", type=int, default=40, help="collision trials replayed at most")
     p.add_argument("--bin", default=os.path.join(HERE, "..", "build", "bin"))
     p.add_argument("--out", required=True, help="CSV to write")
@@ -65,7 +66,8 @@ def main():
         for trial in trials:
             episode_dir = os.path.join(tmp, trial)
             cmd = [os.path.join(a.bin, "hlmpc-episode"), "--method", a.method, "--seed", a.seed,
-                   "--trial", trial, "--decision-period", a.decision_period, "--out", episode_dir]
+                   "--trial", trial, "--decision-period", a.decision_period, "--goal", a.goal,
+                   "--out", episode_dir]
             if a.policy:
                 cmd += ["--policy", a.policy]
             run = subprocess.run(cmd, capture_output=True, text=True)

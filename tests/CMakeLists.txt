@@ -154,26 +154,32 @@ if(HLMPC_BUILD_EXAMPLES)
            --method mpc-crl --seed 7 --updates 2,3,2 --checkpoint-every 2 --threads 2)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
-  # The default learner's short once-per-episode run, which the next two tests compare with.
+  # The default learner's short once-per-episode run (the moving goal), which the next test
+  # compares with.
   add_test(NAME train_once_short_budget COMMAND hlmpc-train --method mpc-crl --seed 31 --threads 2
            --updates 10,30,60 --scenarios-per-update 4 --out ${train_dir}/once_short_budget)
   set_tests_properties(train_once_short_budget PROPERTIES FIXTURES_SETUP once_short_budget
                        PASS_REGULAR_EXPRESSION "MPC-CRL: 100 updates" RUN_SERIAL TRUE)
   # The default learner learns: that run beats the untrained policy (same seed, same network
-  # initialisation) by 20 points.
+  # initialisation) by 20 points (measured: 98.0 % against 53.5 % on these 200 scenarios).
   add_test(NAME train_improves_success COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
            $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2 200
            "--method mpc-crl --seed 31 --threads 2 --updates 0,0,0"
            "@${train_dir}/once_short_budget")
   set_tests_properties(train_improves_success PROPERTIES FIXTURES_REQUIRED once_short_budget
                        PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
-  # Re-deciding every second beats deciding once with the same short budget (measured: 83.5 %
-  # against 78.0 % on these 200 held-out scenarios; docs/results.md for three full seeds).
+  # With the paper's static goal, re-deciding every second beats deciding once with the same short
+  # budget (measured: 83.5 % against 78.0 % on these 200 held-out scenarios). With the moving goal
+  # it does not (97.0 % against 98.0 %; docs/results.md for three full seeds).
+  add_test(NAME train_once_short_budget_static_goal COMMAND hlmpc-train --method mpc-crl --seed 31 --threads 2
+           --updates 10,30,60 --scenarios-per-update 4 --goal static --out ${train_dir}/once_short_budget_static)
+  set_tests_properties(train_once_short_budget_static_goal PROPERTIES FIXTURES_SETUP once_short_budget_static
+                       PASS_REGULAR_EXPRESSION "MPC-CRL: 100 updates" RUN_SERIAL TRUE)
   add_test(NAME train_redeciding_beats_once COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
            $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.03 200
-           "@${train_dir}/once_short_budget"
-           "--method mpc-crl --seed 31 --threads 2 --updates 10,30,60 --scenarios-per-update 4 --decision-period 1")
-  set_tests_properties(train_redeciding_beats_once PROPERTIES FIXTURES_REQUIRED once_short_budget
+           "@${train_dir}/once_short_budget_static"
+           "--method mpc-crl --seed 31 --threads 2 --updates 10,30,60 --scenarios-per-update 4 --goal static --decision-period 1")
+  set_tests_properties(train_redeciding_beats_once PROPERTIES FIXTURES_REQUIRED once_short_budget_static
                        PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # A killed re-deciding run resumes byte-identically too.
   add_test(NAME train_resume_redeciding_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
@@ -200,10 +206,10 @@ if(HLMPC_BUILD_EXAMPLES)
   endforeach()
   add_test(NAME train_central_antithetic COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --central --out ${train_dir}/bad_central)
   set_tests_properties(train_central_antithetic PROPERTIES PASS_REGULAR_EXPRESSION "--central applies to --estimator coordinate")
-  # A run trained with the moving goal records it, its policy is evaluated with it by default,
-  # and its checkpoint is not continued with the static goal.
+  # A run trained with the default (moving) goal records it, its policy is evaluated with it by
+  # default, and its checkpoint is not continued with the static goal.
   add_test(NAME train_goal_recorded_and_checked
-           COMMAND bash -c "rm -rf ${train_dir}/goal && $<TARGET_FILE:hlmpc-train> --method mpc-crl --updates 1,1,1 --goal moving --threads 2 --out ${train_dir}/goal && $<TARGET_FILE:hlmpc-eval> --method mpc-crl --policy ${train_dir}/goal/policy.json --trials 2 --threads 2 && $<TARGET_FILE:hlmpc-train> --method mpc-crl --updates 1,1,1 --goal static --threads 2 --out ${train_dir}/goal --resume ${train_dir}/goal")
+           COMMAND bash -c "rm -rf ${train_dir}/goal && $<TARGET_FILE:hlmpc-train> --method mpc-crl --updates 1,1,1 --threads 2 --out ${train_dir}/goal && $<TARGET_FILE:hlmpc-eval> --method mpc-crl --policy ${train_dir}/goal/policy.json --trials 2 --threads 2 && $<TARGET_FILE:hlmpc-train> --method mpc-crl --updates 1,1,1 --goal static --threads 2 --out ${train_dir}/goal --resume ${train_dir}/goal")
   set_tests_properties(train_goal_recorded_and_checked PROPERTIES PASS_REGULAR_EXPRESSION "mpc paper, moving goal.*the checkpoint's goal is moving, this run's is static")
   add_test(NAME train_speed_reference_once COMMAND hlmpc-train --method mpc-crl --updates 1,1,1 --speed-reference gap --out ${train_dir}/bad_speed_once)
   set_tests_properties(train_speed_reference_once PROPERTIES PASS_REGULAR_EXPRESSION "--speed-reference gap applies to re-deciding policies")
@@ -228,10 +234,11 @@ if(HLMPC_BUILD_EXAMPLES)
     message(STATUS "python3 with matplotlib not found: the episode plotting test is skipped")
   endif()
   if(HLMPC_PLOT_PYTHON)
-    # Where the collisions are: MPC-HE collides in most trials, so two of six are replayed.
+    # Where the collisions are: MPC-HE with the static goal collides in most trials, all behind
+    # a flow car (docs/results.md), so two of six are replayed.
     set(geometry_dir ${CMAKE_CURRENT_BINARY_DIR}/collision_geometry)
     add_test(NAME collision_geometry
-             COMMAND bash -c "rm -rf ${geometry_dir} && $<TARGET_FILE:hlmpc-eval> --method mpc-he --trials 6 --seed 3 --threads 2 --csv ${geometry_dir} && ${HLMPC_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/collision_geometry.py --trials-csv ${geometry_dir}/trials.csv --seed 3 --method mpc-he --bin $<TARGET_FILE_DIR:hlmpc-episode> --out ${geometry_dir}/collisions.csv --limit 2")
+             COMMAND bash -c "rm -rf ${geometry_dir} && $<TARGET_FILE:hlmpc-eval> --method mpc-he --goal static --trials 6 --seed 3 --threads 2 --csv ${geometry_dir} && ${HLMPC_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/collision_geometry.py --trials-csv ${geometry_dir}/trials.csv --seed 3 --method mpc-he --goal static --bin $<TARGET_FILE_DIR:hlmpc-episode> --out ${geometry_dir}/collisions.csv --limit 2")
     set_tests_properties(collision_geometry PROPERTIES PASS_REGULAR_EXPRESSION "2 of 2: a flow car .*wrote .*collisions.csv")
   endif()
 endif()

@@ -67,14 +67,14 @@ def test_evaluate_reports_comfort_and_takes_the_mpc():
         hlmpc.evaluate("mpc-he", trials=1, seed=5, mpc="fast")
 
 
-def test_the_goal_is_static_by_default_and_moves_on_request():
-    static = hlmpc.evaluate("mpc-he", trials=4, seed=5)
-    moving = hlmpc.evaluate("mpc-he", trials=4, seed=5, goal="moving")
+def test_the_goal_moves_by_default_and_stays_on_request():
+    moving = hlmpc.evaluate("mpc-he", trials=4, seed=5)
+    static = hlmpc.evaluate("mpc-he", trials=4, seed=5, goal="static")
     assert static["goal"] == "static" and moving["goal"] == "moving"
-    again = hlmpc.evaluate("mpc-he", trials=4, seed=5, goal="static")
-    assert again["trial_durations"] == static["trial_durations"]
+    again = hlmpc.evaluate("mpc-he", trials=4, seed=5, goal="moving")
+    assert again["trial_durations"] == moving["trial_durations"]
     assert static["trial_durations"] != moving["trial_durations"]
-    env = hlmpc.LaneChangeEnv(goal="moving")
+    env = hlmpc.LaneChangeEnv(goal="static")
     env.reset(5)
     assert env.rollout(np.zeros(13))["outcome"] in ("success", "collision", "timeout")
     with pytest.raises(ValueError, match="goal"):
@@ -285,6 +285,17 @@ def test_policy_files_cross_between_python_and_cpp(tmp_path):
     np.testing.assert_array_equal(back.parameters, fresh.parameters)
     np.testing.assert_array_equal(back.decide(obs), fresh.decide(obs))
     assert not np.array_equal(back.decide(obs), before)
+
+
+def test_a_new_policy_records_its_goal_for_the_programs(tmp_path):
+    for goal in ("moving", "static"):
+        path = tmp_path / f"{goal}.json"
+        policy = hlmpc.new_policy(seed=3, goal=goal) if goal == "static" else hlmpc.new_policy(seed=3)
+        assert policy.training["goal"] == goal
+        hlmpc.save_policy(str(path), policy)
+        assert hlmpc.evaluate("mpc-crl", trials=2, seed=5, policy=str(path))["goal"] == goal
+    with pytest.raises(ValueError, match="goal"):
+        hlmpc.new_policy(goal="ahead")
 
 
 def test_policy_bad_paths(tmp_path):

@@ -73,7 +73,10 @@ void add_mpc_option(CLI::App& app, CommonOptions& o) {
   app.add_option("--goal", o.goal,
                  "the MPC's goal over the horizon: static (the paper: the gap's centre now, at "
                  "every stage), moving (moving on at the gap's current speed, docs/mpc.md), or "
-                 "policy (the one the policy was trained with; static for mpc-he)")
+                 "policy (the one the policy was trained with; " +
+                     std::string(default_goal_name) +
+                     " for mpc-he and hlmpc-search; hlmpc-train: the preset's, moving for hlmpc, "
+                     "static for paper)")
       ->check(CLI::IsMember({"static", "moving", "policy"}))
       ->capture_default_str();
 }

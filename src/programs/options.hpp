@@ -20,8 +20,8 @@
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/scenario/lane_change_scenario.hpp"
 #include "hlmpc/scenario/reference_scenario.hpp"
-#include "programs/actuation.hpp"
 #include "programs/files.hpp"
+#include "programs/mpc_defaults.hpp"
 #include "programs/solvers.hpp"
 #if HLMPC_HAVE_SUMO
 #include "hlmpc/sumo/sumo_scenario.hpp"
@@ -80,7 +80,7 @@ struct CommonOptions {
   std::string mpc = "policy";
   /// The MPC's goal over the horizon: "static" (the paper: the gap's centre now, at every
   /// stage), "moving" (moving on at the gap's current speed), or "policy": the one the policy was
-  /// trained with ("static" for files that do not say, and for MPC-HE).
+  /// trained with ("static" for files that do not say; default_moving_goal for MPC-HE).
   std::string goal = "policy";
 };
 
@@ -155,7 +155,7 @@ inline std::string policy_path(const CommonOptions& o, bool announce) {
 /// Whether the options run the MPC with the moving goal (--goal; "policy" reads the policy file).
 inline bool moving_goal_for(const CommonOptions& o) {
   if (o.goal != "policy") return moving_goal_from_name(o.goal, "--goal");
-  if (o.method == Method::he) return false;
+  if (o.method == Method::he) return default_moving_goal;
   return moving_goal_of(hlmpc::load_policy(policy_path(o, false)));
 }
 

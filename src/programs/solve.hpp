@@ -8,7 +8,7 @@
 #include "hlmpc/io/json_instance.hpp"
 #include "hlmpc/mpc/problem.hpp"
 #include "hlmpc/mpc/solve_result.hpp"
-#include "programs/actuation.hpp"
+#include "programs/mpc_defaults.hpp"
 #include "programs/solvers.hpp"
 
 namespace programs {

@@ -470,8 +470,11 @@ TEST_CASE("the presets: paper is spec §5 exactly, hlmpc is the stronger default
   CHECK(paper.crl_updates == std::vector<int>{100, 100, 100});
   CHECK(paper.rl_updates == 300);
   CHECK(paper.output_map(hlmpc::LayoutKind::augmented).affine());
+  CHECK_FALSE(paper.trainer.episode.moving_goal);  // spec §2's goal
   const auto ours = hlmpc::LearnerPreset::named("hlmpc");
   CHECK(ours.trainer.estimator == hlmpc::GradientEstimator::antithetic);
+  CHECK(ours.trainer.episode.moving_goal);
+  CHECK_FALSE(hlmpc::TrainerOptions::hlmpc_default().episode.moving_goal);  // the library's stays
   CHECK_FALSE(ours.output_map(hlmpc::LayoutKind::se3).affine());
   CHECK_THROWS_WITH_AS(hlmpc::LearnerPreset::named("fast"), doctest::Contains("\"fast\""),
                        hlmpc::invalid_argument);

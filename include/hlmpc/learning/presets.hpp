@@ -43,17 +43,19 @@ struct LearnerPreset {
             300,     DecisionSchedule::once()};
   }
 
-  /// hlmpc's default (docs/learning.md): TrainerOptions::hlmpc_default(), Adam 1e-3 x 0.96
-  /// every 10 updates, the relative output map, 20 / 60 / 120 updates (200 for MPC-RL), one
-  /// decision per episode. `schedule = DecisionSchedule::every(1.0)` (`hlmpc-train
-  /// --decision-period 1`) re-decides every second; it did not beat deciding once over three
-  /// training seeds (docs/results.md), so it is not the default.
+  /// hlmpc's default (docs/learning.md): TrainerOptions::hlmpc_default() with the moving goal
+  /// (EpisodeOptions::moving_goal, docs/mpc.md), Adam 1e-3 x 0.96 every 10 updates, the
+  /// relative output map, 20 / 60 / 120 updates (200 for MPC-RL), one decision per episode.
+  /// `schedule = DecisionSchedule::every(1.0)` (`hlmpc-train --decision-period 1`) re-decides
+  /// every second; it did not beat deciding once over three training seeds (docs/results.md),
+  /// so it is not the default.
   static LearnerPreset hlmpc_default() {
     AdamSettings adam;
     adam.learning_rate = 1e-3;
     adam.decay_every = 10;
-    return {"hlmpc", TrainerOptions::hlmpc_default(), adam, true, {20, 60, 120},
-            200,     DecisionSchedule::once()};
+    TrainerOptions trainer = TrainerOptions::hlmpc_default();
+    trainer.episode.moving_goal = true;
+    return {"hlmpc", trainer, adam, true, {20, 60, 120}, 200, DecisionSchedule::once()};
   }
 
   /// The preset called `name` ("paper" or "hlmpc"); throws hlmpc::invalid_argument otherwise.
