@@ -20,29 +20,41 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 export TSAN_OPTIONS=halt_on_error=1
 slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*,re-deciding training is deterministic*,an evaluation with the rate-limited MPC*,the decision environment: a policy*,training with the hlmpc preset is deterministic*'
 
-# Runs the doctest program $1 with the filters that follow as $jobs shards at once, each a range
-# of one shuffled order (the same in every shard, so that together they run each case once and
-# the slow cases spread over the shards); fails when a shard fails, after printing every shard.
+# Runs the doctest program $1 with the filters that follow in shards, at most $jobs at once: each
+# shard is a range of one shuffled order (the same in every shard, so that together they run each
+# case once). There are up to four shards per core, each started when one ends, so that one shard
+# that draws the slow cases does not keep a core idle while the other waits. Fails when a shard
+# fails, after printing every shard.
 run_sharded() {
   local program=$1
   shift
   local count
   count=$("$program" "$@" --count | sed -n 's/.*passing the current filters: \([0-9]*\).*/\1/p')
   [[ -n $count ]] || { echo "could not count the test cases of $program" >&2; return 1; }
-  local per=$(( (count + jobs - 1) / jobs )) pids=() failed=0
-  for (( shard = 0; shard < jobs; ++shard )); do
+  (( count > 0 )) || { echo "no test case of $program passes the filters $*" >&2; return 1; }
+  local shards=$(( 4 * jobs < count ? 4 * jobs : count ))
+  local per=$(( (count + shards - 1) / shards )) failed=0 running=0
+  shards=$(( (count + per - 1) / per ))
+  for (( shard = 0; shard < shards; ++shard )); do
+    if (( running == jobs )); then
+      wait -n || failed=1
+      running=$(( running - 1 ))
+    fi
     "$program" "$@" --order-by=rand --rand-seed=2026 --first=$(( shard * per + 1 )) \
       --last=$(( (shard + 1) * per )) > "$program.shard$shard.log" 2>&1 &
-    pids+=($!)
+    running=$(( running + 1 ))
   done
-  for (( shard = 0; shard < jobs; ++shard )); do
-    wait "${pids[$shard]}" || failed=1
+  while (( running > 0 )); do
+    wait -n || failed=1
+    running=$(( running - 1 ))
+  done
+  for (( shard = 0; shard < shards; ++shard )); do
     # (doctest's summary counts the cases outside a shard's range as passed, too)
-    echo "== $program, shard $(( shard + 1 )) of $jobs: cases $(( shard * per + 1 ))-$(( (shard + 1) * per < count ? (shard + 1) * per : count )) of $count"
-    tail -n 4 "$program.shard$shard.log"
+    echo "== $program, shard $(( shard + 1 )) of $shards: cases $(( shard * per + 1 ))-$(( (shard + 1) * per < count ? (shard + 1) * per : count )) of $count"
+    tail -n 3 "$program.shard$shard.log" | head -n 2
   done
   if (( failed )); then
-    for (( shard = 0; shard < jobs; ++shard )); do cat "$program.shard$shard.log"; done
+    for (( shard = 0; shard < shards; ++shard )); do cat "$program.shard$shard.log"; done
     return 1
   fi
 }
@@ -70,7 +82,7 @@ if [[ $what == tsan || $what == all || $what == ci ]]; then
   cmake --preset tsan > /dev/null
   cmake --build build-tsan -j "$jobs" --target hlmpc_parallel_tests
   if [[ $what == ci ]]; then
-    build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*,re-deciding training*'
+    run_sharded build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*,re-deciding training*'
   else
     build-tsan/bin/hlmpc_parallel_tests \
       -tc='evaluation: same seed*,training is deterministic*,re-deciding training*,curricula*,training with the hlmpc preset*'

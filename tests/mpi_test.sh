@@ -18,6 +18,8 @@ work=$4
 rm -rf "$work"
 mkdir -p "$work"
 launch=("$mpirun" --allow-run-as-root --oversubscribe -n 2)
+# The single process uses both cores (its results do not depend on its thread count), each rank
+# one.
 export OMPI_MCA_btl_vader_single_copy_mechanism=none  # no CMA in containers: no warning
 
 untimed_json() { grep -v '"wall_time_s"\|"p50"\|"p99"\|"max"' "$1"; }
@@ -26,9 +28,10 @@ untimed_training() { cut -d, -f1-6,8- "$1"; }          # drop wall_time_s
 
 case $what in
   eval)
-    args=(--method mpc-crl --trials 24 --seed 11 --threads 1)
-    "$bin/hlmpc-eval" "${args[@]}" --json "$work/one.json" --csv "$work/one" > "$work/one.log" 2>&1
-    "${launch[@]}" "$bin/hlmpc-eval" "${args[@]}" --json "$work/two.json" --csv "$work/two" \
+    args=(--method mpc-crl --trials 24 --seed 11)
+    "$bin/hlmpc-eval" "${args[@]}" --threads 2 --json "$work/one.json" --csv "$work/one" \
+      > "$work/one.log" 2>&1
+    "${launch[@]}" "$bin/hlmpc-eval" "${args[@]}" --threads 1 --json "$work/two.json" --csv "$work/two" \
       > "$work/two.log" 2> "$work/two.mpi.log"
     diff <(untimed_json "$work/one.json") <(untimed_json "$work/two.json")
     diff <(untimed_trials "$work/one/trials.csv") <(untimed_trials "$work/two/trials.csv")
@@ -44,9 +47,9 @@ case $what in
     echo "2 ranks with SUMO: the same evaluation as 1 process"
     ;;
   train)
-    args=(--method mpc-crl --seed 5 --updates 2,2,2 --checkpoint-every 2 --threads 1)
-    "$bin/hlmpc-train" "${args[@]}" --out "$work/one" > "$work/one.log" 2>&1
-    "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --out "$work/two" > "$work/two.log" \
+    args=(--method mpc-crl --seed 5 --updates 2,2,2 --checkpoint-every 2)
+    "$bin/hlmpc-train" "${args[@]}" --threads 2 --out "$work/one" > "$work/one.log" 2>&1
+    "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --threads 1 --out "$work/two" > "$work/two.log" \
       2> "$work/two.mpi.log"
     for f in policy.json checkpoint.json policy_C1.json policy_C2.json policy_C3.json; do
       cmp "$work/one/$f" "$work/two/$f"
@@ -55,9 +58,9 @@ case $what in
     echo "2 ranks: the same training as 1 process, byte for byte"
     ;;
   resume)
-    args=(--method mpc-crl --seed 9 --updates 2,3,3 --checkpoint-every 2 --threads 1)
-    "$bin/hlmpc-train" "${args[@]}" --out "$work/full" > "$work/full.log" 2>&1
-    "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --out "$work/killed" > "$work/killed.log" \
+    args=(--method mpc-crl --seed 9 --updates 2,3,3 --checkpoint-every 2)
+    "$bin/hlmpc-train" "${args[@]}" --threads 2 --out "$work/full" > "$work/full.log" 2>&1
+    "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --threads 1 --out "$work/killed" > "$work/killed.log" \
       2>&1 &
     job=$!
     for _ in $(seq 1 3000); do
@@ -85,7 +88,7 @@ case $what in
       || { echo "no message about the killed rank:"; cat "$work/killed.log"; exit 1; }
     [[ ! -f "$work/killed/policy.json" ]] || { echo "finished before the kill: proves nothing"; exit 1; }
     echo "stopped after rank 1 was killed at $(grep -o '"updates_done":[0-9]*' "$work/killed/checkpoint.json")"
-    "$bin/hlmpc-train" "${args[@]}" --resume "$work/killed" > "$work/resumed.log" 2>&1
+    "$bin/hlmpc-train" "${args[@]}" --threads 2 --resume "$work/killed" > "$work/resumed.log" 2>&1
     cmp "$work/full/policy.json" "$work/killed/policy.json"
     diff <(cut -d, -f1-6 "$work/full/training.csv") <(cut -d, -f1-6 "$work/killed/training.csv")
     echo "resumed with 1 rank: final policy byte-identical to the uninterrupted run"
