@@ -1,20 +1,19 @@
 add_executable(hlmpc-models-demo models_demo.cpp)
 target_link_libraries(hlmpc-models-demo PRIVATE hlmpc::hlmpc hlmpc_warnings)
 
-find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # The programs below share the programs library (src/programs): the solvers, compiled once.
 add_executable(hlmpc-solve solve.cpp)
-target_link_libraries(hlmpc-solve PRIVATE hlmpc_programs_solve CLI11::CLI11 hlmpc_warnings)
+target_link_libraries(hlmpc-solve PRIVATE hlmpc_programs_solve hlmpc_warnings)
 add_executable(hlmpc-closed-loop closed_loop.cpp)
 target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc_solvers hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
-# The closed-loop programs: command line (CLI11) and JSON output.
+# The closed-loop programs: command line (programs::CommandLine) and JSON output.
 foreach(program eval episode train stress search policy)
   add_executable(hlmpc-${program} ${program}.cpp)
-  target_link_libraries(hlmpc-${program} PRIVATE hlmpc_programs CLI11::CLI11
-                                                 nlohmann_json::nlohmann_json hlmpc_warnings)
+  target_link_libraries(hlmpc-${program} PRIVATE hlmpc_programs nlohmann_json::nlohmann_json
+                                                 hlmpc_warnings)
   if(HLMPC_HAVE_SUMO)
     target_link_libraries(hlmpc-${program} PRIVATE hlmpc_sumo)
   endif()

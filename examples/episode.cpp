@@ -71,25 +71,24 @@ Tables tables(const hlmpc::Episode<Car>& ep) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Run one closed-loop lane-change episode and write it as CSV for plotting."};
+  programs::CommandLine cli{
+      "Run one closed-loop lane-change episode and write it as CSV for plotting."};
   CommonOptions o;
   std::uint64_t seed = 1;
   int trial = 0;
   std::string out;
-  add_common_options(app, o);
-  add_solver_option(app, o);
-  add_decision_period_option(app, o);
-  app.add_option("--seed", seed, "evaluation seed (as in hlmpc-eval)")->capture_default_str();
-  app.add_option("--trial", trial, "trial index of that evaluation")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--out", out, "output directory (created)")->required();
+  add_common_options(cli, o);
+  add_solver_option(cli, o);
+  add_decision_period_option(cli, o);
+  cli.add("--seed", seed, "evaluation seed (as in hlmpc-eval)").show_default();
+  cli.add("--trial", trial, "trial index of that evaluation").non_negative().show_default();
+  cli.add("--out", out, "output directory (created)").required();
   bool plot = false;
-  app.add_flag("--plot", plot,
+  cli.add_flag("--plot", plot,
                "also draw DIR/keyframes.png and DIR/profiles.png (needs Python with matplotlib)");
-  app.footer(
+  cli.footer(
       "Example: hlmpc-episode --method mpc-crl --seed 2026 --trial 0 --out episode --plot\n");
-  CLI11_PARSE(app, argc, argv);
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   try {
     prepare_output_directory(out, "--out");
     return with_scenario(o, [&](auto* tag, const auto& settings) {

@@ -88,34 +88,31 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Evaluate a method over seeded closed-loop lane-change trials."};
+  programs::CommandLine cli{"Evaluate a method over seeded closed-loop lane-change trials."};
   EvalOptions o;
-  add_common_options(app, o.request.common);
-  add_solver_option(app, o.request.common);
-  add_decision_period_option(app, o.request.common);
-  app.add_option("--trials", o.request.trials, "number of trials")
-      ->check(CLI::Range(1, 10000000))
-      ->capture_default_str();
-  app.add_option("--seed", o.request.seed,
-                 "evaluation seed (trial i plays scenario trial_seed(seed, i))")
-      ->capture_default_str();
-  app.add_option("--threads", o.request.threads, "worker threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024))
-      ->capture_default_str();
-  app.add_option("--json", o.json_path, "write the summary as JSON to this file");
-  app.add_option("--csv", o.csv_dir, "write DIR/trials.csv (one row per trial)");
-  app.add_option("--plot", o.plot_dir,
-                 "write DIR/summary.json, DIR/solve_ms.csv and their plots DIR/outcomes.png and "
-                 "DIR/solve_times.png (needs Python with matplotlib)");
-  app.add_option_function<double>(
+  add_common_options(cli, o.request.common);
+  add_solver_option(cli, o.request.common);
+  add_decision_period_option(cli, o.request.common);
+  cli.add("--trials", o.request.trials, "number of trials").range(1, 10000000).show_default();
+  cli.add("--seed", o.request.seed, "evaluation seed (trial i plays scenario trial_seed(seed, i))")
+      .show_default();
+  cli.add("--threads", o.request.threads, "worker threads (0: one per hardware thread)")
+      .range(0, 1024)
+      .show_default();
+  cli.add("--json", o.json_path, "write the summary as JSON to this file");
+  cli.add("--csv", o.csv_dir, "write DIR/trials.csv (one row per trial)");
+  cli.add("--plot", o.plot_dir,
+          "write DIR/summary.json, DIR/solve_ms.csv and their plots DIR/outcomes.png and "
+          "DIR/solve_times.png (needs Python with matplotlib)");
+  cli.add_function<double>(
          "--flow-speed-std", [&o](double v) { o.request.flow_speed_std = v; },
          "paper scenario: the flow's (and the gap's) speed std instead of the curriculum's (a "
          "diagnostic: how much of the failures the gap's speed changes cause)")
-      ->check(CLI::NonNegativeNumber);
-  app.footer(
+      .non_negative();
+  cli.footer(
       "Example: hlmpc-eval --method mpc-crl --trials 100 --seed 2026 --json crl.json --plot "
       "plots/crl\n");
-  CLI11_PARSE(app, argc, argv);
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   std::unique_ptr<World> world;
   try {
     world = start_world(argc, argv);

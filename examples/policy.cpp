@@ -1,11 +1,11 @@
 // hlmpc-policy: looks at and exports policy files. `info FILE` prints what a policy is and how it
 // was trained; `export IN OUT` writes IN's policy without its optimiser state (a third of the
 // size: the form in which policies are shipped, policies/*.json).
-#include <CLI/CLI.hpp>
 
 #include <iostream>
 
 #include "hlmpc/io/policy_file.hpp"
+#include "programs/command_line.hpp"
 #include "programs/files.hpp"
 
 namespace {
@@ -29,20 +29,18 @@ void print_info(const std::string& path, const hlmpc::PolicyFile& f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Inspect or export hlmpc policy files."};
-  app.require_subcommand(1);
+  programs::CommandLine cli{"Inspect or export hlmpc policy files."};
   std::string info_path, in_path, out_path;
-  auto* info = app.add_subcommand("info", "print a policy file's layout, network and training");
-  info->add_option("file", info_path, "policy file")->required();
-  auto* exporter =
-      app.add_subcommand("export", "write a policy without its optimiser state (to ship it)");
-  exporter->add_option("input", in_path, "policy file, e.g. a training run's DIR/policy.json")
-      ->required();
-  exporter->add_option("output", out_path, "file to write (atomically)")->required();
-  app.footer("Example: hlmpc-policy export runs/crl/policy.json policies/mpc-crl.json\n");
-  CLI11_PARSE(app, argc, argv);
+  auto& info = cli.add_subcommand("info", "print a policy file's layout, network and training");
+  info.add("file", info_path, "policy file").required();
+  auto& exporter =
+      cli.add_subcommand("export", "write a policy without its optimiser state (to ship it)");
+  exporter.add("input", in_path, "policy file, e.g. a training run's DIR/policy.json").required();
+  exporter.add("output", out_path, "file to write (atomically)").required();
+  cli.footer("Example: hlmpc-policy export runs/crl/policy.json policies/mpc-crl.json\n");
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   try {
-    if (*info) {
+    if (info.given()) {
       programs::check_input_file(info_path, "file");
       print_info(info_path, hlmpc::load_policy(info_path));
       return 0;

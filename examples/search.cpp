@@ -67,38 +67,38 @@ nlohmann::json summary(const SearchOptions& o, const std::vector<hlmpc::Decision
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{
+  programs::CommandLine cli{
       "Search, for each scenario of an evaluation set, a decision z whose episode succeeds."};
   SearchOptions o;
-  app.add_option("--trials", o.trials, "number of scenarios (those of hlmpc-eval --seed S)")
-      ->check(CLI::Range(1, 10000000))
-      ->capture_default_str();
-  app.add_option("--seed", o.seed, "evaluation seed (trial i plays scenario trial_seed(seed, i))")
-      ->capture_default_str();
-  app.add_option("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
-      ->check(CLI::IsMember({"paper", "reference"}))
-      ->capture_default_str();
-  add_simulator_options(app, o.common.sim, o.common.road);
-  app.add_option("--curriculum", o.common.curriculum, "scenario setting 1, 2 or 3")
-      ->check(CLI::Range(1, 3))
-      ->capture_default_str();
-  app.add_option("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  add_solver_option(app, o.common);
-  add_mpc_option(app, o.common);
-  app.add_option("--budget", o.search.budget, "episodes per scenario at most")
-      ->check(CLI::Range(1, 1000000))
-      ->capture_default_str();
-  app.add_option("--population", o.search.population, "episodes per generation")
-      ->check(CLI::Range(2, 100000))
-      ->capture_default_str();
-  app.add_option("--threads", o.threads, "worker threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024))
-      ->capture_default_str();
-  app.add_option("--json", o.json_path, "write the summary and the per-trial results as JSON");
-  app.footer("Example: hlmpc-search --trials 100 --seed 2026 --json search.json\n");
-  CLI11_PARSE(app, argc, argv);
+  cli.add("--trials", o.trials, "number of scenarios (those of hlmpc-eval --seed S)")
+      .range(1, 10000000)
+      .show_default();
+  cli.add("--seed", o.seed, "evaluation seed (trial i plays scenario trial_seed(seed, i))")
+      .show_default();
+  cli.add("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
+      .one_of({"paper", "reference"})
+      .show_default();
+  add_simulator_options(cli, o.common.sim, o.common.road);
+  cli.add("--curriculum", o.common.curriculum, "scenario setting 1, 2 or 3")
+      .range(1, 3)
+      .show_default();
+  cli.add("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
+      .range(1, 100000)
+      .show_default();
+  add_solver_option(cli, o.common);
+  add_mpc_option(cli, o.common);
+  cli.add("--budget", o.search.budget, "episodes per scenario at most")
+      .range(1, 1000000)
+      .show_default();
+  cli.add("--population", o.search.population, "episodes per generation")
+      .range(2, 100000)
+      .show_default();
+  cli.add("--threads", o.threads, "worker threads (0: one per hardware thread)")
+      .range(0, 1024)
+      .show_default();
+  cli.add("--json", o.json_path, "write the summary and the per-trial results as JSON");
+  cli.footer("Example: hlmpc-search --trials 100 --seed 2026 --json search.json\n");
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   try {
     prepare_output_file(o.json_path, "--json");
     return with_scenario(o.common, [&](auto* tag, const auto& settings) {

@@ -1,10 +1,10 @@
 // hlmpc-solve: solves MPC instances read from JSON (a file or "-" for stdin) and prints the
 // results as JSON. Schema: docs/solve_json.md.
-#include <CLI/CLI.hpp>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
+#include "programs/command_line.hpp"
 #include "programs/files.hpp"
 #include "programs/solve.hpp"
 
@@ -12,22 +12,22 @@ using programs::Car;
 using programs::solve_one;
 
 int main(int argc, char** argv) {
-  CLI::App app{"Solve hlmpc MPC instances given as JSON; prints the results as JSON."};
+  programs::CommandLine cli{"Solve hlmpc MPC instances given as JSON; prints the results as JSON."};
   std::string input;
   std::string solver_override;
   std::string mpc = std::string(hlmpc::to_string(programs::default_actuation));
-  app.add_option("input", input, "JSON file with one instance or an array of them, or - for stdin")
-      ->required();
-  app.add_option("--solver", solver_override,
-                 "solver for every instance (default: the instance's \"solver\", else active-set): "
-                 "structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
-  app.add_option("--mpc", mpc,
-                 "the MPC of instances without an \"mpc\" key: paper (input bounds only) or "
-                 "rate-limited (a passenger car's jerk and steering-rate bounds too)")
-      ->check(CLI::IsMember({"paper", "rate-limited"}))
-      ->capture_default_str();
-  app.footer("Example: hlmpc-solve --solver active-set tests/data/instance.json\n");
-  CLI11_PARSE(app, argc, argv);
+  cli.add("input", input, "JSON file with one instance or an array of them, or - for stdin")
+      .required();
+  cli.add("--solver", solver_override,
+          "solver for every instance (default: the instance's \"solver\", else active-set): "
+          "structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
+  cli.add("--mpc", mpc,
+          "the MPC of instances without an \"mpc\" key: paper (input bounds only) or "
+          "rate-limited (a passenger car's jerk and steering-rate bounds too)")
+      .one_of({"paper", "rate-limited"})
+      .show_default();
+  cli.footer("Example: hlmpc-solve --solver active-set tests/data/instance.json\n");
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   try {
     nlohmann::json doc;
     try {

@@ -3,7 +3,6 @@
 // every result carries a status, that usable results are finite, and that every applied input
 // is finite and within the bounds. Prints the counts (and writes them with --json); exit 1 if a
 // check failed.
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <atomic>
@@ -18,6 +17,7 @@
 #include "hlmpc/core/parallel.hpp"
 #include "hlmpc/core/random.hpp"
 #include "hlmpc/io/atomic_file.hpp"
+#include "programs/command_line.hpp"
 #include "programs/options.hpp"
 
 namespace {
@@ -72,26 +72,23 @@ struct Counts {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Stress the MPC and the closed loop with random, extreme but valid inputs."};
+  programs::CommandLine cli{
+      "Stress the MPC and the closed loop with random, extreme but valid inputs."};
   int instances = 10000, episodes = 1000, threads = 0, max_iterations = 200;
   std::uint64_t seed = 1;
   std::string json_path;
-  app.add_option("--instances", instances, "random MPC instances")
-      ->check(CLI::Range(0, 100000000))
-      ->capture_default_str();
-  app.add_option("--episodes", episodes, "closed-loop episodes with random z")
-      ->check(CLI::Range(0, 10000000))
-      ->capture_default_str();
-  app.add_option("--seed", seed, "seed")->capture_default_str();
-  app.add_option("--threads", threads, "threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024))
-      ->capture_default_str();
-  app.add_option("--max-iterations", max_iterations, "MPC iteration cap")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  app.add_option("--json", json_path, "write the counts as JSON");
-  app.footer("Example: hlmpc-stress --instances 1000 --episodes 50 --json stress.json\n");
-  CLI11_PARSE(app, argc, argv);
+  cli.add("--instances", instances, "random MPC instances").range(0, 100000000).show_default();
+  cli.add("--episodes", episodes, "closed-loop episodes with random z")
+      .range(0, 10000000)
+      .show_default();
+  cli.add("--seed", seed, "seed").show_default();
+  cli.add("--threads", threads, "threads (0: one per hardware thread)")
+      .range(0, 1024)
+      .show_default();
+  cli.add("--max-iterations", max_iterations, "MPC iteration cap").range(1, 100000).show_default();
+  cli.add("--json", json_path, "write the counts as JSON");
+  cli.footer("Example: hlmpc-stress --instances 1000 --episodes 50 --json stress.json\n");
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   if (threads == 0) threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   try {
     programs::prepare_output_file(json_path, "--json");

@@ -448,86 +448,86 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{
+  programs::CommandLine cli{
       "Train the high-level policy over a curriculum (finite-difference policy gradient)."};
   TrainOptions o;
-  app.add_option_function<std::string>(
+  cli.add_function<std::string>(
          "--method", [&o](const std::string& name) { o.common.method = method_names().at(name); },
          "mpc-crl, mpc-rl or mpc-se3-crl")
-      ->required()
-      ->check(CLI::IsMember({"mpc-crl", "mpc-rl", "mpc-se3-crl"}));
-  app.add_option("--seed", o.seed, "training seed")->capture_default_str();
-  app.add_option("--updates", o.updates,
-                 "updates per stage: a,b,c for mpc-crl and mpc-se3-crl, n for mpc-rl (hlmpc: "
-                 "20,60,120 and 200; paper: 100,100,100 and 300)");
-  app.add_option("--threads", o.threads, "rollout threads (0: one per hardware thread)")
-      ->check(CLI::Range(0, 1024))
-      ->capture_default_str();
-  app.add_option("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
-  app.add_option("--out", o.out, "output directory (default: the --resume directory)");
-  app.add_option("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
-      ->check(CLI::IsMember({"paper", "reference"}))
-      ->capture_default_str();
-  add_simulator_options(app, o.common.sim, o.common.road);
-  app.add_option("--checkpoint-every", o.checkpoint_every, "updates between checkpoints")
-      ->check(CLI::Range(1, 1000000))
-      ->capture_default_str();
-  app.add_option("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  app.add_option("--preset", o.preset,
-                 "learner: hlmpc (the default, docs/learning.md) or paper (spec §5 exactly: one "
-                 "scenario, 13 one-sided unit perturbations of z, 100/100/100, Adam 3e-4)")
-      ->check(CLI::IsMember({"hlmpc", "paper"}))
-      ->capture_default_str();
-  add_solver_option(app, o.common);
-  add_mpc_option(app, o.common);
+      .required()
+      .one_of({"mpc-crl", "mpc-rl", "mpc-se3-crl"});
+  cli.add("--seed", o.seed, "training seed").show_default();
+  cli.add("--updates", o.updates,
+          "updates per stage: a,b,c for mpc-crl and mpc-se3-crl, n for mpc-rl (hlmpc: "
+          "20,60,120 and 200; paper: 100,100,100 and 300)");
+  cli.add("--threads", o.threads, "rollout threads (0: one per hardware thread)")
+      .range(0, 1024)
+      .show_default();
+  cli.add("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
+  cli.add("--out", o.out, "output directory (default: the --resume directory)");
+  cli.add("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
+      .one_of({"paper", "reference"})
+      .show_default();
+  add_simulator_options(cli, o.common.sim, o.common.road);
+  cli.add("--checkpoint-every", o.checkpoint_every, "updates between checkpoints")
+      .range(1, 1000000)
+      .show_default();
+  cli.add("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
+      .range(1, 100000)
+      .show_default();
+  cli.add("--preset", o.preset,
+          "learner: hlmpc (the default, docs/learning.md) or paper (spec §5 exactly: one "
+          "scenario, 13 one-sided unit perturbations of z, 100/100/100, Adam 3e-4)")
+      .one_of({"hlmpc", "paper"})
+      .show_default();
+  add_solver_option(cli, o.common);
+  add_mpc_option(cli, o.common);
   // Overrides of the preset's values, for ablations.
-  app.add_flag_callback(
+  cli.add_flag(
       "--central", [&o] { o.central = true; },
       "central differences (coordinate estimator: 27 rollouts per scenario)");
-  app.add_option_function<int>(
+  cli.add_function<int>(
          "--scenarios-per-update", [&o](int v) { o.scenarios_per_update = v; },
          "average the gradient over this many scenarios (paper 1, hlmpc 8)")
-      ->check(CLI::Range(1, 1000));
-  app.add_option_function<std::string>(
+      .range(1, 1000);
+  cli.add_function<std::string>(
          "--estimator", [&o](const std::string& v) { o.estimator = v; },
          "coordinate (Eq. 12, the paper) or antithetic (random direction pairs, hlmpc)")
-      ->check(CLI::IsMember({"coordinate", "antithetic"}));
-  app.add_option_function<std::string>(
+      .one_of({"coordinate", "antithetic"});
+  cli.add_function<std::string>(
          "--perturb", [&o](const std::string& v) { o.perturb = v; },
          "perturb the decision z (paper) or the network output (hlmpc: each entry's natural "
          "scale)")
-      ->check(CLI::IsMember({"decision", "output"}));
-  app.add_option_function<int>(
+      .one_of({"decision", "output"});
+  cli.add_function<int>(
          "--directions", [&o](int v) { o.directions = v; },
          "antithetic direction pairs per scenario (hlmpc 3)")
-      ->check(CLI::Range(1, 1000));
-  app.add_option_function<double>(
+      .range(1, 1000);
+  cli.add_function<double>(
          "--perturbation-std", [&o](double v) { o.perturbation_std = v; },
          "perturbation size: eps_j ~ N(0, std^2) (paper 1) or sigma of the directions (hlmpc 0.5)")
-      ->check(CLI::PositiveNumber);
-  app.add_option_function<std::string>(
+      .positive();
+  cli.add_function<std::string>(
          "--rank-shaping", [&o](const std::string& v) { o.rank_shaping = v == "on"; },
          "centred ranks of an update's rewards instead of the rewards: on (hlmpc) or off (paper)")
-      ->check(CLI::IsMember({"on", "off"}));
-  app.add_option_function<std::string>(
+      .one_of({"on", "off"});
+  cli.add_function<std::string>(
          "--output-map", [&o](const std::string& v) { o.output_map = v; },
          "paper (affine, absolute) or relative (hlmpc: from the gap and the ego lane, log weights)")
-      ->check(CLI::IsMember({"paper", "relative"}));
-  app.add_option_function<double>(
+      .one_of({"paper", "relative"});
+  cli.add_function<double>(
          "--learning-rate", [&o](double v) { o.learning_rate = v; },
          "Adam's initial learning rate (paper 3e-4, hlmpc 1e-3)")
-      ->check(CLI::PositiveNumber);
-  app.add_option_function<int>(
+      .positive();
+  cli.add_function<int>(
          "--decay-every", [&o](int v) { o.decay_every = v; },
          "learning rate x 0.96 every this many updates (paper 32, hlmpc 10)")
-      ->check(CLI::Range(1, 1000000));
-  app.add_option_function<std::string>(
+      .range(1, 1000000);
+  cli.add_function<std::string>(
          "--decision-period", [&o](const std::string& v) { o.decision_period = v; },
          "seconds between the policy's decisions during an episode, or once (z held from t = 0, "
          "the paper; docs/learning.md)")
-      ->check([](const std::string& v) {
+      .check([](const std::string& v) {
         try {
           parse_decision_period(v);
         } catch (const std::exception& e) {
@@ -535,27 +535,27 @@ int main(int argc, char** argv) {
         }
         return std::string();
       });
-  app.add_option_function<std::string>(
+  cli.add_function<std::string>(
          "--redecision-estimator", [&o](const std::string& v) { o.redecision_estimator = v; },
          "re-deciding policies: output (noise on the network's output, a fresh direction at "
          "every decision, through each decision's tape), output-held (one direction held over "
          "the episode), parameter (one perturbation of the weights per rollout, ES style) or "
          "branch (each pair perturbs one decision of the nominal rollout's)")
-      ->check(CLI::IsMember({"output", "output-held", "parameter", "branch"}));
-  app.add_option_function<std::string>(
+      .one_of({"output", "output-held", "parameter", "branch"});
+  cli.add_function<std::string>(
          "--speed-reference", [&o](const std::string& v) { o.speed_reference = v; },
          "re-deciding policies: v_x,ref absolute (6 + 3 y m/s) or from the gap's speed at the "
          "decision (gap: v^c + 3 y)")
-      ->check(CLI::IsMember({"absolute", "gap"}));
-  app.add_option_function<double>(
+      .one_of({"absolute", "gap"});
+  cli.add_function<double>(
          "--parameter-std", [&o](double v) { o.parameter_std = v; },
          "--redecision-estimator parameter: the noise on the weights (0.02)")
-      ->check(CLI::PositiveNumber);
-  app.add_flag("--plot", o.plot,
+      .positive();
+  cli.add_flag("--plot", o.plot,
                "draw the reward curves (Fig. 2) into DIR/rewards.png at each checkpoint and at "
                "the end (needs Python with matplotlib)");
-  app.footer("Example: hlmpc-train --method mpc-crl --seed 1 --out runs/crl --plot\n");
-  CLI11_PARSE(app, argc, argv);
+  cli.footer("Example: hlmpc-train --method mpc-crl --seed 1 --out runs/crl --plot\n");
+  if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
   if (o.common.sim == "sumo") {
     if (o.resume.empty()) {
       std::cerr << "hlmpc-train: --sim sumo fine-tunes a trained policy: give --resume DIR (a "

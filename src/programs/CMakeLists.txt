@@ -12,7 +12,8 @@ target_link_libraries(hlmpc_solvers PUBLIC hlmpc::hlmpc PRIVATE hlmpc_warnings)
 # hlmpc_programs, for the programs and the Python module: the evaluation of hlmpc-eval and
 # hlmpc.evaluate, one translation unit per (scenario, solver) pair
 # (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp); the common command-line
-# flags (command_line.cpp); the files around the work (files.cpp).
+# flags and the programs' command lines, the one file that compiles CLI11 (command_line.cpp); the
+# files around the work (files.cpp).
 set(evaluation_pairs evaluation_paper_active_set.cpp evaluation_paper_structured.cpp
                      evaluation_reference_active_set.cpp evaluation_reference_structured.cpp)
 if(HLMPC_HAVE_SUMO)
@@ -20,7 +21,7 @@ if(HLMPC_HAVE_SUMO)
 endif()
 add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_line.cpp files.cpp)
 target_link_libraries(hlmpc_programs PUBLIC hlmpc_solvers nlohmann_json::nlohmann_json
-                                            CLI11::CLI11 PRIVATE hlmpc_warnings)
+                                     PRIVATE CLI11::CLI11 hlmpc_warnings)
 # Its files parse the same headers: parsed once, into a precompiled header.
 target_precompile_headers(hlmpc_programs PRIVATE <nlohmann/json.hpp>
                           "${CMAKE_CURRENT_SOURCE_DIR}/options.hpp"

@@ -1,26 +1,131 @@
-// The programs' common command-line flags (command_line.hpp).
+// The programs' command lines (command_line.hpp): the one translation unit that compiles CLI11.
 #include "programs/command_line.hpp"
 
+#include <CLI/CLI.hpp>
 #include <exception>
+#include <vector>
 
 namespace programs {
 
-void add_simulator_options(CLI::App& app, std::string& sim, std::string& road) {
-  app.add_option("--sim", sim,
-                 "numeric (hlmpc's own traffic) or sumo (co-simulation with SUMO; trials run one "
-                 "at a time)")
-      ->check(CLI::IsMember({"numeric", "sumo"}))
-      ->capture_default_str();
-  app.add_option("--road", road, "with --sim sumo: straight or ring (a curved ring-road section)")
-      ->check(CLI::IsMember({"straight", "ring"}))
-      ->capture_default_str();
+CommandLineOption& CommandLineOption::required() {
+  option_->required();
+  return *this;
 }
 
-void add_decision_period_option(CLI::App& app, CommonOptions& o) {
-  app.add_option("--decision-period", o.decision_period,
-                 "seconds between decisions of z, once (the paper: z held from t = 0), or policy "
-                 "(the period the policy was trained with; once for mpc-he)")
-      ->check([](const std::string& v) {
+CommandLineOption& CommandLineOption::show_default() {
+  option_->capture_default_str();
+  return *this;
+}
+
+CommandLineOption& CommandLineOption::range(int low, int high) {
+  option_->check(CLI::Range(low, high));
+  return *this;
+}
+
+CommandLineOption& CommandLineOption::non_negative() {
+  option_->check(CLI::NonNegativeNumber);
+  return *this;
+}
+
+CommandLineOption& CommandLineOption::positive() {
+  option_->check(CLI::PositiveNumber);
+  return *this;
+}
+
+CommandLineOption& CommandLineOption::one_of(std::initializer_list<const char*> names) {
+  option_->check(CLI::IsMember(std::vector<const char*>(names)));
+  return *this;
+}
+
+CommandLineOption& CommandLineOption::check(
+    std::function<std::string(const std::string&)> validator) {
+  option_->check(std::move(validator));
+  return *this;
+}
+
+CommandLine::CommandLine(std::string description)
+    : owned_(std::make_unique<CLI::App>(std::move(description))), app_(owned_.get()) {}
+
+CommandLine::CommandLine(CLI::App* subcommand) : app_(subcommand) {}
+
+CommandLine::~CommandLine() = default;
+
+template <class T>
+CommandLineOption CommandLine::add(const std::string& name, T& value, const std::string& help) {
+  return CommandLineOption(app_->add_option(name, value, help));
+}
+
+template CommandLineOption CommandLine::add(const std::string&, int&, const std::string&);
+template CommandLineOption CommandLine::add(const std::string&, std::uint64_t&, const std::string&);
+template CommandLineOption CommandLine::add(const std::string&, std::string&, const std::string&);
+
+template <class T>
+CommandLineOption CommandLine::add_function(const std::string& name,
+                                            std::function<void(const T&)> store,
+                                            const std::string& help) {
+  return CommandLineOption(app_->add_option_function<T>(name, std::move(store), help));
+}
+
+template CommandLineOption CommandLine::add_function(const std::string&,
+                                                     std::function<void(const int&)>,
+                                                     const std::string&);
+template CommandLineOption CommandLine::add_function(const std::string&,
+                                                     std::function<void(const double&)>,
+                                                     const std::string&);
+template CommandLineOption CommandLine::add_function(const std::string&,
+                                                     std::function<void(const std::string&)>,
+                                                     const std::string&);
+
+void CommandLine::add_flag(const std::string& name, bool& value, const std::string& help) {
+  app_->add_flag(name, value, help);
+}
+
+void CommandLine::add_flag(const std::string& name, std::function<void()> on_given,
+                           const std::string& help) {
+  app_->add_flag_callback(name, std::move(on_given), help);
+}
+
+void CommandLine::footer(const std::string& text) {
+  app_->footer(text);
+}
+
+CommandLine& CommandLine::add_subcommand(const std::string& name, const std::string& description) {
+  app_->require_subcommand(1);
+  subcommands_.push_back(
+      std::unique_ptr<CommandLine>(new CommandLine(app_->add_subcommand(name, description))));
+  return *subcommands_.back();
+}
+
+bool CommandLine::given() const {
+  return app_->parsed();
+}
+
+int CommandLine::parse(int argc, char** argv) {
+  try {
+    app_->parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app_->exit(e);
+  }
+  return -1;
+}
+
+void add_simulator_options(CommandLine& cli, std::string& sim, std::string& road) {
+  cli.add("--sim", sim,
+          "numeric (hlmpc's own traffic) or sumo (co-simulation with SUMO; trials run one "
+          "at a time)")
+      .one_of({"numeric", "sumo"})
+      .show_default();
+  cli.add("--road", road, "with --sim sumo: straight or ring (a curved ring-road section)")
+      .one_of({"straight", "ring"})
+      .show_default();
+}
+
+void add_decision_period_option(CommandLine& cli, CommonOptions& o) {
+  cli.add("--decision-period", o.decision_period,
+          "seconds between decisions of z, once (the paper: z held from t = 0), or policy "
+          "(the period the policy was trained with; once for mpc-he)")
+
+      .check([](const std::string& v) {
         if (v == "policy") return std::string();
         try {
           parse_decision_period(v);
@@ -29,56 +134,54 @@ void add_decision_period_option(CLI::App& app, CommonOptions& o) {
         }
         return std::string();
       })
-      ->capture_default_str();
+      .show_default();
 }
 
-void add_solver_option(CLI::App& app, CommonOptions& o) {
-  app.add_option("--solver", o.solver,
-                 "MPC solver: active-set (the default, docs/mpc.md) or structured (interior "
-                 "point)")
-      ->check(CLI::IsMember({"structured", "active-set"}))
-      ->capture_default_str();
+void add_solver_option(CommandLine& cli, CommonOptions& o) {
+  cli.add("--solver", o.solver,
+          "MPC solver: active-set (the default, docs/mpc.md) or structured (interior "
+          "point)")
+      .one_of({"structured", "active-set"})
+      .show_default();
 }
 
-void add_common_options(CLI::App& app, CommonOptions& o) {
-  app.add_option_function<std::string>(
+void add_common_options(CommandLine& cli, CommonOptions& o) {
+  cli.add_function<std::string>(
          "--method", [&o](const std::string& name) { o.method = method_names().at(name); },
          "mpc-he, mpc-crl, mpc-rl or mpc-se3-crl")
-      ->required()
-      ->check(CLI::IsMember({"mpc-he", "mpc-crl", "mpc-rl", "mpc-se3-crl"}));
-  app.add_option("--policy", o.policy,
-                 "a learned method's policy file (default: the shipped policy, "
-                 "share/hlmpc/policies/METHOD.json)");
-  app.add_option("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
-      ->check(CLI::IsMember({"paper", "reference"}))
-      ->capture_default_str();
-  add_simulator_options(app, o.sim, o.road);
-  app.add_option("--curriculum", o.curriculum, "scenario setting 1, 2 or 3")
-      ->check(CLI::Range(1, 3))
-      ->capture_default_str();
-  app.add_option("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
-      ->check(CLI::Range(1, 100000))
-      ->capture_default_str();
-  add_mpc_option(app, o);
+      .required()
+      .one_of({"mpc-he", "mpc-crl", "mpc-rl", "mpc-se3-crl"});
+  cli.add("--policy", o.policy,
+          "a learned method's policy file (default: the shipped policy, "
+          "share/hlmpc/policies/METHOD.json)");
+  cli.add("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
+      .one_of({"paper", "reference"})
+      .show_default();
+  add_simulator_options(cli, o.sim, o.road);
+  cli.add("--curriculum", o.curriculum, "scenario setting 1, 2 or 3").range(1, 3).show_default();
+  cli.add("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
+      .range(1, 100000)
+      .show_default();
+  add_mpc_option(cli, o);
 }
 
-void add_mpc_option(CLI::App& app, CommonOptions& o) {
-  app.add_option("--mpc", o.mpc,
-                 "the MPC's actuation: paper (input bounds only), rate-limited (a passenger "
-                 "car's jerk and steering-rate bounds too, docs/mpc.md), or policy (the one the "
-                 "policy was trained with; " +
-                     std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)")
-      ->check(CLI::IsMember({"paper", "rate-limited", "policy"}))
-      ->capture_default_str();
-  app.add_option("--goal", o.goal,
-                 "the MPC's goal over the horizon: static (the paper: the gap's centre now, at "
-                 "every stage), moving (moving on at the gap's current speed, docs/mpc.md), or "
-                 "policy (the one the policy was trained with; " +
-                     std::string(default_goal_name) +
-                     " for mpc-he and hlmpc-search; hlmpc-train: the preset's, moving for hlmpc, "
-                     "static for paper)")
-      ->check(CLI::IsMember({"static", "moving", "policy"}))
-      ->capture_default_str();
+void add_mpc_option(CommandLine& cli, CommonOptions& o) {
+  cli.add("--mpc", o.mpc,
+          "the MPC's actuation: paper (input bounds only), rate-limited (a passenger "
+          "car's jerk and steering-rate bounds too, docs/mpc.md), or policy (the one the "
+          "policy was trained with; " +
+              std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)")
+      .one_of({"paper", "rate-limited", "policy"})
+      .show_default();
+  cli.add("--goal", o.goal,
+          "the MPC's goal over the horizon: static (the paper: the gap's centre now, at "
+          "every stage), moving (moving on at the gap's current speed, docs/mpc.md), or "
+          "policy (the one the policy was trained with; " +
+              std::string(default_goal_name) +
+              " for mpc-he and hlmpc-search; hlmpc-train: the preset's, moving for hlmpc, "
+              "static for paper)")
+      .one_of({"static", "moving", "policy"})
+      .show_default();
 }
 
 }  // namespace programs
