@@ -10,7 +10,7 @@
 #              stress, SLSQP cold start, the decision search's end-to-end case, the rate-limited
 #              evaluation, the decision environment's equality with run_episode, and the four
 #              threaded tests, three of which tsan covers), in as many shards as there are cores,
-#              and tsan on the three determinism tests
+#              and tsan on the determinism tests (five cases)
 # Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,7 +22,7 @@ slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluati
 
 # Runs the doctest program $1 with the filters that follow in shards, at most $jobs at once: each
 # shard is a range of one shuffled order (the same in every shard, so that together they run each
-# case once). There are up to four shards per core, each started when one ends, so that one shard
+# case once). There are up to six shards per core, each started when one ends, so that one shard
 # that draws the slow cases does not keep a core idle while the other waits. Fails when a shard
 # fails, after printing every shard.
 run_sharded() {
@@ -32,7 +32,7 @@ run_sharded() {
   count=$("$program" "$@" --count | sed -n 's/.*passing the current filters: \([0-9]*\).*/\1/p')
   [[ -n $count ]] || { echo "could not count the test cases of $program" >&2; return 1; }
   (( count > 0 )) || { echo "no test case of $program passes the filters $*" >&2; return 1; }
-  local shards=$(( 4 * jobs < count ? 4 * jobs : count ))
+  local shards=$(( 6 * jobs < count ? 6 * jobs : count ))
   local per=$(( (count + shards - 1) / shards )) failed=0 running=0
   shards=$(( (count + per - 1) / per ))
   for (( shard = 0; shard < shards; ++shard )); do

@@ -186,39 +186,53 @@ TEST_CASE("policy files of version 3 keep the schedule; versions 1 and 2 decide 
                        hlmpc::invalid_argument);
 }
 
-TEST_CASE("re-deciding training is deterministic with 1 and 2 threads, for every estimator") {
+namespace {
+
+// One case per estimator, so that the sanitizer runs can give each its own shard.
+void check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator estimator) {
   const auto crl = hlmpc::crl_curriculum<Sc>({0, 1, 0});
-  for (auto estimator : {hlmpc::RedecisionEstimator::output, hlmpc::RedecisionEstimator::parameter,
-                         hlmpc::RedecisionEstimator::branch}) {
-    auto run = [&](int threads) {
-      hlmpc::Policy policy = reactive_policy(1.0, 11);
-      const auto preset = hlmpc::LearnerPreset::hlmpc_default();
-      hlmpc::Adam adam(policy.network().parameters().size(), preset.adam);
-      hlmpc::TrainerOptions to = preset.trainer;
-      to.threads = threads;
-      to.scenarios_per_update = 4;
-      to.directions = 1;
-      to.redecision_estimator = estimator;
-      to.parameter_std = 0.3;  // large enough to change this small network's outcomes
-      // One decision perturbed per pair: large enough to change the outcome by itself.
-      if (estimator == hlmpc::RedecisionEstimator::branch) to.perturbation_std = 3.0;
-      hlmpc::Trainer<Sc, hlmpc::ActiveSetSolver<Car>> trainer(
-          hlmpc::ActiveSetSolver<Car>(problem_for(crl.stages[1].scenario)), to);
-      int rollouts = 0;
-      for (long u = 0; u < crl.total_updates(); ++u) {
-        const auto rec =
-            trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u));
-        rollouts += rec.rollouts;
-        CHECK(std::isfinite(rec.gradient_norm));
-        CHECK(rec.gradient_norm > 0);  // the scenarios' outcomes differ: the ranks do too
-      }
-      CHECK(rollouts == 4 * 3);  // 4 scenarios x (nominal + one pair)
-      return hlmpc::policy_to_text({policy, adam, {}});
-    };
-    const std::string one = run(1);
-    CHECK(one == run(2));
-    CHECK(one != hlmpc::policy_to_text({reactive_policy(1.0, 11), hlmpc::Adam(0), {}}));
-  }
+  auto run = [&](int threads) {
+    hlmpc::Policy policy = reactive_policy(1.0, 11);
+    const auto preset = hlmpc::LearnerPreset::hlmpc_default();
+    hlmpc::Adam adam(policy.network().parameters().size(), preset.adam);
+    hlmpc::TrainerOptions to = preset.trainer;
+    to.threads = threads;
+    to.scenarios_per_update = 4;
+    to.directions = 1;
+    to.redecision_estimator = estimator;
+    to.parameter_std = 0.3;  // large enough to change this small network's outcomes
+    // One decision perturbed per pair: large enough to change the outcome by itself.
+    if (estimator == hlmpc::RedecisionEstimator::branch) to.perturbation_std = 3.0;
+    hlmpc::Trainer<Sc, hlmpc::ActiveSetSolver<Car>> trainer(
+        hlmpc::ActiveSetSolver<Car>(problem_for(crl.stages[1].scenario)), to);
+    int rollouts = 0;
+    for (long u = 0; u < crl.total_updates(); ++u) {
+      const auto rec =
+          trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u));
+      rollouts += rec.rollouts;
+      CHECK(std::isfinite(rec.gradient_norm));
+      CHECK(rec.gradient_norm > 0);  // the scenarios' outcomes differ: the ranks do too
+    }
+    CHECK(rollouts == 4 * 3);  // 4 scenarios x (nominal + one pair)
+    return hlmpc::policy_to_text({policy, adam, {}});
+  };
+  const std::string one = run(1);
+  CHECK(one == run(2));
+  CHECK(one != hlmpc::policy_to_text({reactive_policy(1.0, 11), hlmpc::Adam(0), {}}));
+}
+
+}  // namespace
+
+TEST_CASE("re-deciding training is deterministic with 1 and 2 threads: output estimator") {
+  check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator::output);
+}
+
+TEST_CASE("re-deciding training is deterministic with 1 and 2 threads: parameter estimator") {
+  check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator::parameter);
+}
+
+TEST_CASE("re-deciding training is deterministic with 1 and 2 threads: branch estimator") {
+  check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator::branch);
 }
 
 TEST_CASE("the decision environment: a policy's episode step by step is run_episode's") {
