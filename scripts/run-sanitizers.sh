@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Sanitizer runs (presets in CMakePresets.json):
-#   asan       the unit-test suite (hlmpc_tests) under AddressSanitizer + UndefinedBehaviorSanitizer
+#   asan       the unit tests (hlmpc_tests, hlmpc_parallel_tests) under AddressSanitizer +
+#              UndefinedBehaviorSanitizer
 #   asan-full  the whole CTest suite (programs included) under ASan + UBSan (slow to build)
-#   tsan       the parallel evaluation and training tests under ThreadSanitizer
+#   tsan       the tests that start threads (tests/parallel/threads.test.cpp) under ThreadSanitizer
 #   all        asan and tsan
 #              and, where SUMO is installed, the SUMO co-simulation's tests (hlmpc_sumo_tests; leaks
 #              inside SUMO's own libraries suppressed: scripts/lsan-sumo.supp)
-#   ci         what CI runs within its time budget: asan without its nine slowest cases (solver
+#   ci         what CI runs within its time budget: asan without its five slowest cases (solver
 #              stress, SLSQP cold start, the decision search's end-to-end case, the rate-limited
-#              evaluation, the decision environment's equality with run_episode, and the four
-#              threaded tests, three of which tsan covers), in as many shards as there are cores,
-#              and tsan on the determinism tests (five cases)
+#              evaluation, the decision environment's equality with run_episode) and without the
+#              threaded tests (hlmpc_parallel_tests, not built), in shards, and tsan on the
+#              determinism tests (five cases)
 # Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,7 +19,7 @@ what=${1:-all}
 jobs=${HLMPC_JOBS:-$(nproc)}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
 export TSAN_OPTIONS=halt_on_error=1
-slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,evaluation: same seed*,curricula*,training is deterministic*,re-deciding training is deterministic*,an evaluation with the rate-limited MPC*,the decision environment: a policy*,training with the hlmpc preset is deterministic*'
+slow='SLSQP from a cold start*,stress: extreme*,decision search: finds*,an evaluation with the rate-limited MPC*,the decision environment: a policy*'
 
 # Runs the doctest program $1 with the filters that follow in shards, at most $jobs at once: each
 # shard is a range of one shuffled order (the same in every shard, so that together they run each
@@ -60,14 +61,22 @@ run_sharded() {
 }
 if [[ $what == asan || $what == all || $what == ci ]]; then
   cmake --preset asan > /dev/null
-  cmake --build build-asan -j "$jobs" --target hlmpc_tests
+  # Built together, so that the SUMO tests' one file compiles beside the unit tests' batches.
+  targets=(hlmpc_tests)
+  [[ $what == ci ]] || targets+=(hlmpc_parallel_tests)
+  sumo=0
+  if cmake --build build-asan --target help | grep hlmpc_sumo_tests > /dev/null; then
+    sumo=1
+    targets+=(hlmpc_sumo_tests)
+  fi
+  cmake --build build-asan -j "$jobs" --target "${targets[@]}"
   if [[ $what == ci ]]; then
     run_sharded build-asan/bin/hlmpc_tests -tce="$slow"
   else
     build-asan/bin/hlmpc_tests
+    build-asan/bin/hlmpc_parallel_tests
   fi
-  if cmake --build build-asan --target help | grep hlmpc_sumo_tests > /dev/null; then
-    cmake --build build-asan -j "$jobs" --target hlmpc_sumo_tests
+  if (( sumo )); then
     ASAN_OPTIONS=$ASAN_OPTIONS LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan-sumo.supp \
       build-asan/bin/hlmpc_sumo_tests
   fi

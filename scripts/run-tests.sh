@@ -12,21 +12,32 @@ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DHLMPC_BUILD_TESTS=ON -DHLMPC
       -DHLMPC_BUILD_BENCHMARKS=ON
 cmake --build "$build" -j "$jobs"
 
-prefix="$(pwd)/$build/install-test"
-rm -rf "$prefix"
-cmake --install "$build" --prefix "$prefix" > /dev/null
-cmake -S examples/consumer -B "$build/consumer" -DCMAKE_PREFIX_PATH="$prefix" > /dev/null
-cmake --build "$build/consumer" -j "$jobs" > /dev/null
-"$build/consumer/hlmpc-consumer"
-cmake -S examples/subdirectory_consumer -B "$build/subdirectory-consumer" > /dev/null
-cmake --build "$build/subdirectory-consumer" -j "$jobs" > /dev/null
-"$build/subdirectory-consumer/hlmpc-subdirectory-consumer"
-# The installed programs find the installed policies (share/hlmpc/policies) on their own.
-installed=$("$prefix/bin/hlmpc-eval" --method mpc-crl --trials 2 --threads 1 2>&1)
-grep -q "using the shipped policy $prefix/share/hlmpc/policies/mpc-crl.json" <<< "$installed" \
-  || { echo "the installed hlmpc-eval did not find the installed shipped policy:"; \
-       echo "$installed"; exit 1; }
-cmake --build "$build" --target docs > "$build/doxygen.log" 2>&1 || { cat "$build/doxygen.log"; exit 1; }
+# The install checks and the API reference: one process at a time each, so side by side.
+install_checks() {
+  local prefix
+  prefix="$(pwd)/$build/install-test"
+  rm -rf "$prefix"
+  cmake --install "$build" --prefix "$prefix" > /dev/null
+  cmake -S examples/consumer -B "$build/consumer" -DCMAKE_PREFIX_PATH="$prefix" > /dev/null
+  cmake --build "$build/consumer" -j "$jobs" > /dev/null
+  "$build/consumer/hlmpc-consumer"
+  cmake -S examples/subdirectory_consumer -B "$build/subdirectory-consumer" > /dev/null
+  cmake --build "$build/subdirectory-consumer" -j "$jobs" > /dev/null
+  "$build/subdirectory-consumer/hlmpc-subdirectory-consumer"
+  # The installed programs find the installed policies (share/hlmpc/policies) on their own.
+  local installed
+  installed=$("$prefix/bin/hlmpc-eval" --method mpc-crl --trials 2 --threads 1 2>&1)
+  grep -q "using the shipped policy $prefix/share/hlmpc/policies/mpc-crl.json" <<< "$installed" \
+    || { echo "the installed hlmpc-eval did not find the installed shipped policy:"; \
+         echo "$installed"; return 1; }
+}
+install_checks > "$build/install-checks.log" 2>&1 &
+checks=$!
+cmake --build "$build" --target docs > "$build/doxygen.log" 2>&1 &
+docs=$!
+wait $checks || { cat "$build/install-checks.log"; exit 1; }
+cat "$build/install-checks.log"
+wait $docs || { cat "$build/doxygen.log"; exit 1; }
 echo "consumer builds (installed package, add_subdirectory), installed programs and API docs: ok"
 
 ctest --test-dir "$build" --output-on-failure -j "$jobs"

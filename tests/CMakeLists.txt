@@ -19,6 +19,14 @@ set(HLMPC_TEST_SOURCES
 add_library(hlmpc_test_main OBJECT test_main.cpp)
 target_link_libraries(hlmpc_test_main PRIVATE doctest::doctest)
 
+# The tests that start threads. In sanitizer builds they are a program of their own,
+# hlmpc_parallel_tests (below), which ThreadSanitizer runs; CI's AddressSanitizer run leaves
+# them out (scripts/run-sanitizers.sh), so that its build of hlmpc_tests leaves them out too.
+set(HLMPC_THREAD_TEST_SOURCES parallel/threads.test.cpp)
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  list(APPEND HLMPC_TEST_SOURCES ${HLMPC_THREAD_TEST_SOURCES})
+endif()
+
 add_executable(hlmpc_tests $<TARGET_OBJECTS:hlmpc_test_main> ${HLMPC_TEST_SOURCES})
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(hlmpc_tests PRIVATE hlmpc_solvers doctest::doctest nlohmann_json::nlohmann_json
@@ -170,17 +178,19 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(train_improves_success PROPERTIES FIXTURES_REQUIRED once_short_budget
                        PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # With the paper's static goal, re-deciding every second beats deciding once with the same short
-  # budget of 50 updates (measured on these 200 held-out scenarios: 86.0 % against 68.5 % with
-  # training seed 32; seed 31 gives 82.0 % against 80.0 %, and 83.5 % against 78.0 % with 100
-  # updates). With the moving goal it does not (docs/results.md for three full seeds).
+  # budget of 30 updates, by 10 points asserted (measured on these 200 held-out scenarios, once
+  # against re-deciding: 36.5 % against 84.0 % with training seed 32, 60.5 % against 83.5 % with
+  # seed 31, 56.0 % against 78.5 % with seed 33; with 50 updates seed 32 gave 68.5 % against
+  # 86.0 %, seed 31 80.0 % against 82.0 %). With the moving goal it does not (docs/results.md for
+  # three full seeds).
   add_test(NAME train_once_short_budget_static_goal COMMAND hlmpc-train --method mpc-crl --seed 32 --threads 2
-           --updates 5,15,30 --scenarios-per-update 4 --goal static --out ${train_dir}/once_short_budget_static)
+           --updates 3,9,18 --scenarios-per-update 4 --goal static --out ${train_dir}/once_short_budget_static)
   set_tests_properties(train_once_short_budget_static_goal PROPERTIES FIXTURES_SETUP once_short_budget_static
-                       PASS_REGULAR_EXPRESSION "MPC-CRL: 50 updates" RUN_SERIAL TRUE)
+                       PASS_REGULAR_EXPRESSION "MPC-CRL: 30 updates" RUN_SERIAL TRUE)
   add_test(NAME train_redeciding_beats_once COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
-           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.03 200
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.1 200
            "@${train_dir}/once_short_budget_static"
-           "--method mpc-crl --seed 32 --threads 2 --updates 5,15,30 --scenarios-per-update 4 --goal static --decision-period 1")
+           "--method mpc-crl --seed 32 --threads 2 --updates 3,9,18 --scenarios-per-update 4 --goal static --decision-period 1")
   set_tests_properties(train_redeciding_beats_once PROPERTIES FIXTURES_REQUIRED once_short_budget_static
                        PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # A killed re-deciding run resumes byte-identically too.
@@ -304,13 +314,12 @@ if(HLMPC_HAVE_IPOPT AND HLMPC_BUILD_EXAMPLES)
   set_tests_properties(solve_json_ipopt PROPERTIES PASS_REGULAR_EXPRESSION "\"status\":\"converged\"")
 endif()
 
-# The tests that run threads, as a small program of their own for ThreadSanitizer builds.
-if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
-  add_executable(hlmpc_parallel_tests $<TARGET_OBJECTS:hlmpc_test_main> closed_loop/closed_loop.test.cpp
-                                      learning/learning.test.cpp learning/redecision.test.cpp)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  add_executable(hlmpc_parallel_tests $<TARGET_OBJECTS:hlmpc_test_main> ${HLMPC_THREAD_TEST_SOURCES})
   target_link_libraries(hlmpc_parallel_tests PRIVATE hlmpc_solvers doctest::doctest
                                                      nlohmann_json::nlohmann_json hlmpc_warnings)
   target_include_directories(hlmpc_parallel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  doctest_discover_tests(hlmpc_parallel_tests)
 endif()
 
 # Counts heap allocations with a replaced operator new, so it is a program of its own. Not in
@@ -333,3 +342,21 @@ if(HLMPC_HAVE_SUMO)
   target_link_libraries(hlmpc_sumo_tests PRIVATE hlmpc_sumo hlmpc_solvers doctest::doctest hlmpc_warnings)
   doctest_discover_tests(hlmpc_sumo_tests)
 endif()
+
+# A fresh build directory has no timings of earlier runs, so CTest would start the longest tests
+# in the order they are declared, several of them last, and leave a core idle at the end (563 s
+# against 521 s for the whole suite with -j2, measured on the same 2-core machine). Their
+# durations [s] measured there, as COST, make CTest start them first.
+foreach(entry
+    "train_redeciding_beats_once;75" "train_once_short_budget_static_goal;35"
+    "shipped_policy_mpc-se3-crl;68" "mpi_resume;33" "train_resume_redeciding_after_sigkill;32"
+    "shipped_policy_mpc-rl;29" "train_sumo_resume_after_sigkill;26" "shipped_policy_mpc-crl;24"
+    "train_once_short_budget;23" "python_module;23" "train_improves_success;22" "mpi_train;19"
+    "train_resume_after_sigkill;18" "train_se3_short;16" "train_crl_short;14"
+    "train_goal_recorded_and_checked;11" "python_ppo_decisions;9" "train_plot_option;8")
+  list(GET entry 0 name)
+  list(GET entry 1 seconds)
+  if(TEST ${name})  # (the tests of SUMO, MPI and Python exist where those are installed)
+    set_tests_properties(${name} PROPERTIES COST ${seconds})
+  endif()
+endforeach()

@@ -321,47 +321,6 @@ TEST_CASE("the human expert's decision in our weight scaling") {
   CHECK(term.weight_max.isApprox(effective));
 }
 
-TEST_CASE("evaluation: same seed, same results, with 1 and 2 threads") {
-  const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
-  const hlmpc::StructuredSolver<Car> solver(hlmpc::MpcProblem<Car>(
-      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(settings)));
-  hlmpc::EvaluationOptions o;
-  o.trials = 6;
-  o.seed = 21;
-  o.threads = 1;
-  const auto one =
-      hlmpc::evaluate<hlmpc::LaneChangeScenario>(settings, solver, hlmpc::HumanExpert{}, o);
-  o.threads = 2;
-  const auto two =
-      hlmpc::evaluate<hlmpc::LaneChangeScenario>(settings, solver, hlmpc::HumanExpert{}, o);
-  REQUIRE(one.trials.size() == 6);
-  REQUIRE(two.trials.size() == 6);
-  for (int i = 0; i < 6; ++i) {
-    CAPTURE(i);
-    CHECK(one.trials[i].seed == two.trials[i].seed);
-    CHECK(one.trials[i].outcome == two.trials[i].outcome);
-    CHECK(one.trials[i].duration == two.trials[i].duration);
-    CHECK(one.trials[i].steps == two.trials[i].steps);
-    CHECK(one.trials[i].collision_steps == two.trials[i].collision_steps);
-    CHECK(one.trials[i].converged_steps == two.trials[i].converged_steps);
-    CHECK(one.trials[i].z == two.trials[i].z);
-  }
-  // A short evaluation's report is consistent.
-  CHECK(one.count(Outcome::success) + one.count(Outcome::collision) + one.count(Outcome::timeout) ==
-        6);
-  const auto ci = one.ci95(Outcome::success);
-  CHECK(ci(0) <= one.rate(Outcome::success));
-  CHECK(ci(1) >= one.rate(Outcome::success));
-  CHECK(one.steps() > 0);
-  CHECK(one.solve_time_quantile(0.5) > 0);
-  CHECK(one.mean_episode_time() > 0);
-  // Different seeds give different scenarios.
-  o.seed = 22;
-  const auto other =
-      hlmpc::evaluate<hlmpc::LaneChangeScenario>(settings, solver, hlmpc::HumanExpert{}, o);
-  CHECK(other.trials[0].z != one.trials[0].z);
-}
-
 TEST_CASE("Wilson interval and quantiles") {
   const auto ci = hlmpc::wilson_interval(18, 100);
   CHECK(ci(0) == doctest::Approx(0.1170).epsilon(1e-3));

@@ -1,5 +1,5 @@
 // The learning components: MLP gradients, Adam, the finite-difference estimator, the policy's
-// chain rule, curricula, policy files, and training determinism and progress.
+// chain rule, policy files, and training progress (its determinism: parallel/threads.test.cpp).
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -8,6 +8,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
+#include "policy_fixtures.hpp"
 #include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
@@ -20,11 +21,7 @@ Eigen::VectorXd random_vector(Eigen::Index n, hlmpc::Random& r, double scale = 1
   return v;
 }
 
-hlmpc::Policy small_policy(hlmpc::LayoutKind layout, std::uint64_t seed) {
-  hlmpc::Normalisation n = hlmpc::Normalisation::of<hlmpc::LaneChangeScenario>(
-      hlmpc::LaneChangeSettings::curriculum(3), 200);
-  return hlmpc::Policy::create(layout, n, seed, {16, 16});
-}
+using hlmpc_test::small_policy;
 
 std::string read_text(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -175,40 +172,6 @@ TEST_CASE("rewards: R_DV terms and R_LC") {
   CHECK(hlmpc::lane_change_reward_with(1.0).needs_episode);
 }
 
-TEST_CASE("curricula: stages, switching, and the optimiser state carried across") {
-  using Sc = hlmpc::LaneChangeScenario;
-  const auto crl = hlmpc::crl_curriculum<Sc>({2, 1, 2});
-  CHECK(crl.total_updates() == 5);
-  CHECK(crl.stage_at(0) == 0);
-  CHECK(crl.stage_at(1) == 0);
-  CHECK(crl.stage_at(2) == 1);
-  CHECK(crl.stage_at(3) == 2);
-  CHECK_THROWS_AS(crl.stage_at(5), hlmpc::invalid_argument);
-  CHECK(crl.stages[1].scenario.flow_speed_mean == 2.0);
-  CHECK(hlmpc::rl_curriculum<Sc>().total_updates() == 300);
-
-  hlmpc::Policy policy = small_policy(hlmpc::LayoutKind::augmented, 1);
-  hlmpc::Adam adam(policy.network().parameters().size());
-  hlmpc::TrainerOptions to;
-  to.threads = 2;
-  hlmpc::Trainer<Sc, hlmpc::StructuredSolver<Car>> trainer(
-      hlmpc::StructuredSolver<Car>(
-          hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(crl.stages[0].scenario))),
-      to);
-  std::vector<int> stages, rollouts;
-  for (long u = 0; u < crl.total_updates(); ++u) {
-    const int s = crl.stage_at(u);
-    const auto rec = trainer.update(policy, adam, crl.stages[s], u, s);
-    stages.push_back(rec.stage);
-    rollouts.push_back(rec.rollouts);
-    CHECK(std::isfinite(rec.reward));
-    CHECK(rec.learning_rate == doctest::Approx(3e-4));
-  }
-  CHECK(stages == std::vector<int>{0, 0, 1, 2, 2});
-  CHECK(rollouts == std::vector<int>{1, 1, 14, 14, 14});  // R_DV needs only the nominal rollout
-  CHECK(adam.steps == 5);
-}
-
 TEST_CASE("policy files: round trip, and corrupted files rejected with a clear error") {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "hlmpc_policy_test";
@@ -270,30 +233,6 @@ TEST_CASE("policy files: round trip, and corrupted files rejected with a clear e
   }
   CHECK_THROWS_AS(hlmpc::load_policy(dir / "missing.json"), std::runtime_error);
   fs::remove_all(dir);
-}
-
-TEST_CASE("training is deterministic: same seed, same policy bytes, with 1 and 2 threads") {
-  using Sc = hlmpc::LaneChangeScenario;
-  const auto crl = hlmpc::crl_curriculum<Sc>({1, 1, 0});
-  auto run = [&](int threads) {
-    hlmpc::Policy policy = small_policy(hlmpc::LayoutKind::augmented, 11);
-    hlmpc::Adam adam(policy.network().parameters().size());
-    hlmpc::TrainerOptions to;
-    to.threads = threads;
-    to.seed = 5;
-    hlmpc::Trainer<Sc, hlmpc::StructuredSolver<Car>> trainer(
-        hlmpc::StructuredSolver<Car>(hlmpc::MpcProblem<Car>(
-            Car{}, hlmpc::mpc_settings_for<Sc, Car>(crl.stages[0].scenario))),
-        to);
-    for (long u = 0; u < crl.total_updates(); ++u) {
-      trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u));
-    }
-    return hlmpc::policy_to_text({policy, adam, {}});
-  };
-  const std::string one = run(1), two = run(2);
-  CHECK(one == two);
-  CHECK(one != hlmpc::policy_to_text(
-                   {small_policy(hlmpc::LayoutKind::augmented, 11), hlmpc::Adam(0), {}}));
 }
 
 TEST_CASE("a short curriculum-1 run improves R_DV") {
@@ -485,35 +424,6 @@ TEST_CASE("the presets: paper is spec §5 exactly, hlmpc is the stronger default
   bad = ours.trainer;
   bad.central_differences = true;
   CHECK_THROWS_AS(bad.validate(), hlmpc::invalid_argument);
-}
-
-TEST_CASE("training with the hlmpc preset is deterministic with 1 and 2 threads") {
-  using Sc = hlmpc::LaneChangeScenario;
-  const auto crl = hlmpc::crl_curriculum<Sc>({1, 1, 0});
-  const auto preset = hlmpc::LearnerPreset::hlmpc_default();
-  const hlmpc::Normalisation n = hlmpc::Normalisation::of<Sc>(crl.stages[0].scenario, 200);
-  auto run = [&](int threads) {
-    hlmpc::Policy policy =
-        hlmpc::Policy::create(hlmpc::LayoutKind::augmented, n, 11,
-                              preset.output_map(hlmpc::LayoutKind::augmented), {16, 16});
-    hlmpc::Adam adam(policy.network().parameters().size(), preset.adam);
-    hlmpc::TrainerOptions to = preset.trainer;
-    to.threads = threads;
-    to.scenarios_per_update = 2;
-    to.directions = 2;
-    hlmpc::Trainer<Sc, hlmpc::ActiveSetSolver<Car>> trainer(
-        hlmpc::ActiveSetSolver<Car>(hlmpc::MpcProblem<Car>(
-            Car{}, hlmpc::mpc_settings_for<Sc, Car>(crl.stages[0].scenario))),
-        to);
-    int rollouts = 0;
-    for (long u = 0; u < crl.total_updates(); ++u) {
-      rollouts +=
-          trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u)).rollouts;
-    }
-    CHECK(rollouts == 2 * 1 + 2 * 5);  // C1: the nominal rollouts only; C2: 2 x (1 + 2 x 2)
-    return hlmpc::policy_to_text({policy, adam, {}});
-  };
-  CHECK(run(1) == run(2));
 }
 
 TEST_CASE(

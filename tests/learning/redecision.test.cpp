@@ -1,6 +1,6 @@
 // Re-deciding during the episode: the decision schedule, the runner's decisions, the
 // time-to-go tracking time, the ego observation frame, policy files of version 3, and the
-// re-deciding trainer's determinism.
+// decision environment (the re-deciding trainer's determinism: parallel/threads.test.cpp).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -8,6 +8,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/io/policy_file.hpp"
+#include "policy_fixtures.hpp"
 #include "programs/solvers.hpp"  // the programs library's solvers, compiled once
 
 namespace {
@@ -19,15 +20,7 @@ hlmpc::MpcProblem<Car> problem_for(const hlmpc::LaneChangeSettings& s) {
   return hlmpc::MpcProblem<Car>(Car{}, hlmpc::mpc_settings_for<Sc, Car>(s));
 }
 
-hlmpc::Policy reactive_policy(double period, std::uint64_t seed) {
-  const auto settings = hlmpc::LaneChangeSettings::curriculum(3);
-  const auto n = hlmpc::Normalisation::of<Sc>(settings, 200, hlmpc::ObservationFrame::ego);
-  hlmpc::Policy p = hlmpc::Policy::create(
-      hlmpc::LayoutKind::augmented, n, seed,
-      hlmpc::OutputMap::reactive(hlmpc::LayoutKind::augmented, settings.ego_lane_y), {16, 16});
-  p.set_schedule(hlmpc::DecisionSchedule::every(period));
-  return p;
-}
+using hlmpc_test::reactive_policy;
 
 }  // namespace
 
@@ -184,55 +177,6 @@ TEST_CASE("policy files of version 3 keep the schedule; versions 1 and 2 decide 
   j.erase("decision");
   CHECK_THROWS_WITH_AS(hlmpc::parse_policy(rebuild(j)), doctest::Contains("decision"),
                        hlmpc::invalid_argument);
-}
-
-namespace {
-
-// One case per estimator, so that the sanitizer runs can give each its own shard.
-void check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator estimator) {
-  const auto crl = hlmpc::crl_curriculum<Sc>({0, 1, 0});
-  auto run = [&](int threads) {
-    hlmpc::Policy policy = reactive_policy(1.0, 11);
-    const auto preset = hlmpc::LearnerPreset::hlmpc_default();
-    hlmpc::Adam adam(policy.network().parameters().size(), preset.adam);
-    hlmpc::TrainerOptions to = preset.trainer;
-    to.threads = threads;
-    to.scenarios_per_update = 4;
-    to.directions = 1;
-    to.redecision_estimator = estimator;
-    to.parameter_std = 0.3;  // large enough to change this small network's outcomes
-    // One decision perturbed per pair: large enough to change the outcome by itself.
-    if (estimator == hlmpc::RedecisionEstimator::branch) to.perturbation_std = 3.0;
-    hlmpc::Trainer<Sc, hlmpc::ActiveSetSolver<Car>> trainer(
-        hlmpc::ActiveSetSolver<Car>(problem_for(crl.stages[1].scenario)), to);
-    int rollouts = 0;
-    for (long u = 0; u < crl.total_updates(); ++u) {
-      const auto rec =
-          trainer.update(policy, adam, crl.stages[crl.stage_at(u)], u, crl.stage_at(u));
-      rollouts += rec.rollouts;
-      CHECK(std::isfinite(rec.gradient_norm));
-      CHECK(rec.gradient_norm > 0);  // the scenarios' outcomes differ: the ranks do too
-    }
-    CHECK(rollouts == 4 * 3);  // 4 scenarios x (nominal + one pair)
-    return hlmpc::policy_to_text({policy, adam, {}});
-  };
-  const std::string one = run(1);
-  CHECK(one == run(2));
-  CHECK(one != hlmpc::policy_to_text({reactive_policy(1.0, 11), hlmpc::Adam(0), {}}));
-}
-
-}  // namespace
-
-TEST_CASE("re-deciding training is deterministic with 1 and 2 threads: output estimator") {
-  check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator::output);
-}
-
-TEST_CASE("re-deciding training is deterministic with 1 and 2 threads: parameter estimator") {
-  check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator::parameter);
-}
-
-TEST_CASE("re-deciding training is deterministic with 1 and 2 threads: branch estimator") {
-  check_redeciding_training_is_deterministic(hlmpc::RedecisionEstimator::branch);
 }
 
 TEST_CASE("the decision environment: a policy's episode step by step is run_episode's") {
