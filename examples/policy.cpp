@@ -4,16 +4,19 @@
 
 #include <iostream>
 
-#include "hlmpc/io/policy_file.hpp"
 #include "programs/command_line.hpp"
 #include "programs/files.hpp"
+#include "programs/policies.hpp"
 
 namespace {
 
 void print_info(const std::string& path, const hlmpc::PolicyFile& f) {
   const auto& net = f.policy.network();
   std::string sizes;
-  for (int s : net.sizes()) sizes += (sizes.empty() ? "" : "-") + std::to_string(s);
+  for (int s : net.sizes()) {
+    if (!sizes.empty()) sizes += '-';
+    sizes += std::to_string(s);
+  }
   std::printf("%s\n  layout %s, network %s (%ld parameters)\n", path.c_str(),
               std::string(hlmpc::to_string(f.policy.layout())).c_str(), sizes.c_str(),
               static_cast<long>(net.parameters().size()));
@@ -42,12 +45,12 @@ int main(int argc, char** argv) {
   try {
     if (info.given()) {
       programs::check_input_file(info_path, "file");
-      print_info(info_path, hlmpc::load_policy(info_path));
+      print_info(info_path, programs::read_policy_file(info_path));
       return 0;
     }
     programs::check_input_file(in_path, "input");
     programs::prepare_output_file(out_path, "output");
-    hlmpc::save_policy_without_optimiser(out_path, hlmpc::load_policy(in_path));
+    programs::write_policy_file_without_optimiser(out_path, programs::read_policy_file(in_path));
     std::printf("wrote %s\n", out_path.c_str());
     return 0;
   } catch (const std::exception& e) {

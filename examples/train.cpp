@@ -19,6 +19,7 @@
 #include "programs/command_line.hpp"
 #include "programs/mpi_world.hpp"
 #include "programs/options.hpp"
+#include "programs/policies.hpp"
 #if HLMPC_HAVE_MPI
 #include "hlmpc/distributed/training.hpp"
 #endif
@@ -177,7 +178,7 @@ hlmpc::Actuation training_actuation(const TrainOptions& o) {
 bool training_moving_goal(const TrainOptions& o) {
   if (o.common.goal != "policy") return moving_goal_from_name(o.common.goal, "--goal");
   if (o.fine_tune_from.empty()) return learner_for(o).trainer.episode.moving_goal;
-  return moving_goal_of(hlmpc::load_policy(fs::path(o.fine_tune_from) / "policy.json"));
+  return moving_goal_of(read_policy_file(fs::path(o.fine_tune_from) / "policy.json"));
 }
 
 nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerPreset& p,
@@ -264,7 +265,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     hlmpc::LearnerPreset p = learner_for(o);
     // Fine-tuning keeps the source policy's schedule unless --decision-period says otherwise.
     if (!o.fine_tune_from.empty() && !o.decision_period) {
-      p.schedule = hlmpc::load_policy(fs::path(o.fine_tune_from) / "policy.json").policy.schedule();
+      p.schedule = read_policy_file(fs::path(o.fine_tune_from) / "policy.json").policy.schedule();
     }
     return p;
   }();
@@ -286,7 +287,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
   if (!o.resume.empty()) {
     const fs::path dir(o.resume);
     check_input_file((dir / "checkpoint.json").string(), "--resume");
-    state.emplace(hlmpc::load_policy(dir / "checkpoint.json"));
+    state.emplace(read_policy_file(dir / "checkpoint.json"));
     if (!state->has_optimiser) {
       throw std::invalid_argument("--resume " + o.resume +
                                   ": checkpoint.json has no optimiser state to continue from");
@@ -330,7 +331,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
                    curriculum.total_updates());
   } else if (!o.fine_tune_from.empty()) {
     const fs::path from = fs::path(o.fine_tune_from) / "policy.json";
-    state.emplace(hlmpc::load_policy(from));
+    state.emplace(read_policy_file(from));
     if (state->policy.layout() != layout) {
       throw std::invalid_argument("--resume " + o.fine_tune_from + ": its policy has the " +
                                   std::string(hlmpc::to_string(state->policy.layout())) +
@@ -393,7 +394,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
       for (const auto& r : rows) csv += r;
       hlmpc::write_file_atomically(out / "training.csv", csv);  // first: it may run ahead
       state->training = training_json(o, preset, updates, names, done);
-      hlmpc::save_policy(out / "checkpoint.json", *state);
+      write_policy_file(out / "checkpoint.json", *state);
       if (o.plot)
         plot_ok =
             run_plot_script("plot_training.py", {"--out", (out / "rewards.png").string(), o.out});
@@ -425,7 +426,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
       if (done % o.checkpoint_every == 0 || stage_end) save(done);
       if (!root) continue;
       if (stage_end) {
-        hlmpc::save_policy(out / ("policy_" + names[si] + ".json"), *state);
+        write_policy_file(out / ("policy_" + names[si] + ".json"), *state);
       }
       progress.update(static_cast<int>(done), static_cast<int>(total));
       if (!::isatty(2) && (done % 25 == 0 || done == total)) {
@@ -434,7 +435,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     }
     if (start >= total) save(total);
     if (!root) return 0;
-    hlmpc::save_policy(out / "policy.json", *state);
+    write_policy_file(out / "policy.json", *state);
     std::printf("%s: %ld updates, final smoothed reward %.2f; wrote %s/policy.json\n",
                 display_name(o.common.method).c_str(), total, smoothed, o.out.c_str());
     if (o.plot) return plot_ok ? 0 : 3;

@@ -1,11 +1,12 @@
 // The `hlmpc` Python module: the MPC, the evaluation harness, episodic rollouts for learning
 // loops, and policy files, with NumPy arrays in and out. It calls the same code as the programs
-// (examples/solve_run.hpp, examples/evaluation_run.hpp), so it gives the same numbers.
+// (the programs library, src/programs/), so it gives the same numbers.
 #include <dlfcn.h>
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <optional>
@@ -19,6 +20,7 @@
 #include "hlmpc/learning/presets.hpp"
 #include "programs/evaluation.hpp"
 #include "programs/mpc_defaults.hpp"
+#include "programs/policies.hpp"
 #include "programs/solve.hpp"
 
 namespace py = pybind11;
@@ -504,7 +506,7 @@ hlmpc::PolicyFile load_policy(const std::string& path) {
   } catch (const std::invalid_argument& e) {
     throw py::value_error(e.what());
   }
-  return hlmpc::load_policy(path);
+  return programs::read_policy_file(path);
 }
 
 void save_policy(const std::string& path, const hlmpc::PolicyFile& f, bool with_optimiser) {
@@ -515,7 +517,7 @@ void save_policy(const std::string& path, const hlmpc::PolicyFile& f, bool with_
   }
   hlmpc::PolicyFile copy = f;
   copy.has_optimiser = with_optimiser && f.has_optimiser;
-  hlmpc::save_policy(path, copy);
+  programs::write_policy_file(path, copy);
 }
 
 hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,

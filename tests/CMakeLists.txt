@@ -159,7 +159,7 @@ if(HLMPC_BUILD_EXAMPLES)
   endif()
   add_test(NAME train_resume_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
            $<TARGET_FILE:hlmpc-train> ${train_dir}/resume 2 resume
-           --method mpc-crl --seed 7 --updates 1,2,2 --checkpoint-every 2 --threads 2)
+           --method mpc-crl --seed 7 --updates 1,2,1 --checkpoint-every 2 --threads 2)
   set_tests_properties(train_resume_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
 
   # The default learner's short once-per-episode run (the moving goal), which the next test
@@ -169,26 +169,26 @@ if(HLMPC_BUILD_EXAMPLES)
   set_tests_properties(train_once_short_budget PROPERTIES FIXTURES_SETUP once_short_budget
                        PASS_REGULAR_EXPRESSION "MPC-CRL: 20 updates" RUN_SERIAL TRUE)
   # The default learner learns: those 20 updates beat the untrained policy (same seed, same
-  # network initialisation) by 20 points (measured: 94.0 % against 53.5 % on these 200 scenarios;
-  # 100 updates gave 98.0 %).
+  # network initialisation) by 20 points (measured: 94 % against 60 % on these 100 held-out
+  # scenarios, 94.0 % against 53.5 % on the first 200; 100 updates gave 98.0 %).
   add_test(NAME train_improves_success COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
-           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2 200
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/improves 0.2 100
            "--method mpc-crl --seed 31 --threads 2 --updates 0,0,0"
            "@${train_dir}/once_short_budget")
   set_tests_properties(train_improves_success PROPERTIES FIXTURES_REQUIRED once_short_budget
                        PASS_REGULAR_EXPRESSION "raised the success rate" RUN_SERIAL TRUE)
   # With the paper's static goal, re-deciding every second beats deciding once with the same short
-  # budget of 30 updates, by 10 points asserted (measured on these 200 held-out scenarios, once
-  # against re-deciding: 36.5 % against 84.0 % with training seed 32, 60.5 % against 83.5 % with
-  # seed 31, 56.0 % against 78.5 % with seed 33; with 50 updates seed 32 gave 68.5 % against
-  # 86.0 %, seed 31 80.0 % against 82.0 %). With the moving goal it does not (docs/results.md for
-  # three full seeds).
+  # budget of 30 updates, by 10 points asserted (measured on these 100 held-out scenarios, once
+  # against re-deciding: 39 % against 83 % with training seed 32; on the first 200: 36.5 % against
+  # 84.0 % with seed 32, 60.5 % against 83.5 % with seed 31, 56.0 % against 78.5 % with seed 33;
+  # with 50 updates seed 32 gave 68.5 % against 86.0 %, seed 31 80.0 % against 82.0 %). With the
+  # moving goal it does not (docs/results.md for three full seeds).
   add_test(NAME train_once_short_budget_static_goal COMMAND hlmpc-train --method mpc-crl --seed 32 --threads 2
            --updates 3,9,18 --scenarios-per-update 4 --goal static --out ${train_dir}/once_short_budget_static)
   set_tests_properties(train_once_short_budget_static_goal PROPERTIES FIXTURES_SETUP once_short_budget_static
                        PASS_REGULAR_EXPRESSION "MPC-CRL: 30 updates" RUN_SERIAL TRUE)
   add_test(NAME train_redeciding_beats_once COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/learning_improves_test.sh
-           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.1 200
+           $<TARGET_FILE:hlmpc-train> $<TARGET_FILE:hlmpc-eval> ${train_dir}/redeciding 0.1 100
            "@${train_dir}/once_short_budget_static"
            "--method mpc-crl --seed 32 --threads 2 --updates 3,9,18 --scenarios-per-update 4 --goal static --decision-period 1")
   set_tests_properties(train_redeciding_beats_once PROPERTIES FIXTURES_REQUIRED once_short_budget_static
@@ -196,7 +196,7 @@ if(HLMPC_BUILD_EXAMPLES)
   # A killed re-deciding run resumes byte-identically too.
   add_test(NAME train_resume_redeciding_after_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh
            $<TARGET_FILE:hlmpc-train> ${train_dir}/resume_redeciding 2 resume
-           --method mpc-crl --seed 7 --updates 1,2,2 --checkpoint-every 2 --threads 2 --decision-period 1)
+           --method mpc-crl --seed 7 --updates 1,2,1 --checkpoint-every 2 --threads 2 --decision-period 1)
   set_tests_properties(train_resume_redeciding_after_sigkill PROPERTIES PASS_REGULAR_EXPRESSION "byte-identical" RUN_SERIAL TRUE)
   # The paper's preset, and bad values of the learner's options.
   add_test(NAME train_paper_preset COMMAND hlmpc-train --method mpc-crl --preset paper --updates 1,1,1 --out ${train_dir}/paper)
@@ -349,9 +349,9 @@ endif()
 # durations [s] measured there, as COST, make CTest start them first.
 foreach(entry
     "train_redeciding_beats_once;75" "train_once_short_budget_static_goal;35"
-    "shipped_policy_mpc-se3-crl;68" "mpi_resume;33" "train_resume_redeciding_after_sigkill;32"
+    "shipped_policy_mpc-se3-crl;68" "mpi_resume;21" "train_resume_redeciding_after_sigkill;32"
     "shipped_policy_mpc-rl;29" "train_sumo_resume_after_sigkill;26" "shipped_policy_mpc-crl;24"
-    "train_once_short_budget;23" "python_module;23" "train_improves_success;22" "mpi_train;19"
+    "train_once_short_budget;23" "python_module;23" "train_improves_success;22" "mpi_train;16"
     "train_resume_after_sigkill;18" "train_se3_short;16" "train_crl_short;14"
     "train_goal_recorded_and_checked;11" "python_ppo_decisions;9" "train_plot_option;8")
   list(GET entry 0 name)

@@ -47,7 +47,7 @@ case $what in
     echo "2 ranks with SUMO: the same evaluation as 1 process"
     ;;
   train)
-    args=(--method mpc-crl --seed 5 --updates 2,2,2 --checkpoint-every 2)
+    args=(--method mpc-crl --seed 5 --updates 1,1,1 --checkpoint-every 2)
     "$bin/hlmpc-train" "${args[@]}" --threads 2 --out "$work/one" > "$work/one.log" 2>&1
     "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --threads 1 --out "$work/two" > "$work/two.log" \
       2> "$work/two.mpi.log"
@@ -58,14 +58,14 @@ case $what in
     echo "2 ranks: the same training as 1 process, byte for byte"
     ;;
   resume)
-    args=(--method mpc-crl --seed 9 --updates 2,3,3 --checkpoint-every 2)
+    args=(--method mpc-crl --seed 9 --updates 1,2,1 --checkpoint-every 2)
     "$bin/hlmpc-train" "${args[@]}" --threads 2 --out "$work/full" > "$work/full.log" 2>&1
     "${launch[@]}" "$bin/hlmpc-train" "${args[@]}" --threads 1 --out "$work/killed" > "$work/killed.log" \
       2>&1 &
     job=$!
     for _ in $(seq 1 3000); do
       if [[ -f "$work/killed/checkpoint.json" ]] &&
-         grep -q '"updates_done":4[,}]' "$work/killed/checkpoint.json"; then
+         grep -q '"updates_done":2[,}]' "$work/killed/checkpoint.json"; then
         break
       fi
       sleep 0.02

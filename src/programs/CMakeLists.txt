@@ -13,18 +13,19 @@ target_link_libraries(hlmpc_solvers PUBLIC hlmpc::hlmpc PRIVATE hlmpc_warnings)
 # hlmpc.evaluate, one translation unit per (scenario, solver) pair
 # (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp); the common command-line
 # flags and the programs' command lines, the one file that compiles CLI11 (command_line.cpp); the
-# files around the work (files.cpp).
+# files around the work (files.cpp); the policy files, the one file that parses and writes them
+# (policies.cpp).
 set(evaluation_pairs evaluation_paper_active_set.cpp evaluation_paper_structured.cpp
                      evaluation_reference_active_set.cpp evaluation_reference_structured.cpp)
 if(HLMPC_HAVE_SUMO)
   list(APPEND evaluation_pairs evaluation_sumo_active_set.cpp evaluation_sumo_structured.cpp)
 endif()
-add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_line.cpp files.cpp)
+add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_line.cpp files.cpp
+                           policies.cpp)
 target_link_libraries(hlmpc_programs PUBLIC hlmpc_solvers nlohmann_json::nlohmann_json
                                      PRIVATE CLI11::CLI11 hlmpc_warnings)
 # Its files parse the same headers: parsed once, into a precompiled header.
-target_precompile_headers(hlmpc_programs PRIVATE <nlohmann/json.hpp>
-                          "${CMAKE_CURRENT_SOURCE_DIR}/options.hpp"
+target_precompile_headers(hlmpc_programs PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/options.hpp"
                           "${PROJECT_SOURCE_DIR}/include/hlmpc/closed_loop/evaluation.hpp")
 # The SUMO pairs: SUMO's headers and HLMPC_HAVE_SUMO for the library's own files only (the
 # Python module links libsumocpp through them but compiles no SUMO code).

@@ -2,6 +2,8 @@
 // (scenario, solver) pair, and the JSON summary.
 #include "programs/evaluation.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>

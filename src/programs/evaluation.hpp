@@ -4,7 +4,7 @@
 // (evaluation_pair.hpp), which also build in parallel.
 #pragma once
 
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>  // the summary is built in evaluation.cpp
 
 #include <cstdint>
 #include <functional>

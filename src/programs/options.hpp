@@ -14,7 +14,6 @@
 #include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
 #include "hlmpc/distributed/launch.hpp"
-#include "hlmpc/io/policy_file.hpp"
 #include "hlmpc/learning/policy.hpp"
 #include "hlmpc/mpc/actuation.hpp"
 #include "hlmpc/mpc/problem.hpp"
@@ -92,21 +91,6 @@ inline bool moving_goal_from_name(const std::string& name, const char* field) {
                               "\": expected \"static\" or \"moving\"");
 }
 
-/// Whether a policy file was trained with the moving goal (its training record's "goal").
-inline bool moving_goal_of(const hlmpc::PolicyFile& file) {
-  const auto it = file.training.find("goal");
-  if (it == file.training.end() || !it->is_string()) return false;
-  return moving_goal_from_name(it->get<std::string>(), "policy training.goal");
-}
-
-/// The actuation a policy file was trained with (its training record's "mpc"; "paper" when the
-/// file does not say, as every file written before input-rate bounds existed).
-inline hlmpc::Actuation actuation_of(const hlmpc::PolicyFile& file) {
-  const auto it = file.training.find("mpc");
-  if (it == file.training.end() || !it->is_string()) return hlmpc::Actuation::paper;
-  return hlmpc::actuation_from_name(it->get<std::string>(), "policy training.mpc");
-}
-
 /// A --decision-period value ("once" or positive seconds) as a period; throws
 /// std::invalid_argument naming the bad value.
 inline double parse_decision_period(const std::string& text) {
@@ -152,19 +136,13 @@ inline std::string policy_path(const CommonOptions& o, bool announce) {
   return path;
 }
 
-/// Whether the options run the MPC with the moving goal (--goal; "policy" reads the policy file).
-inline bool moving_goal_for(const CommonOptions& o) {
-  if (o.goal != "policy") return moving_goal_from_name(o.goal, "--goal");
-  if (o.method == Method::he) return default_moving_goal;
-  return moving_goal_of(hlmpc::load_policy(policy_path(o, false)));
-}
+/// Whether the options run the MPC with the moving goal (--goal; "policy" reads the policy
+/// file's training record). Defined in policies.cpp, the one file that parses policy files.
+bool moving_goal_for(const CommonOptions& o);
 
-/// The actuation the options run the MPC with (--mpc; "policy" reads the policy file).
-inline hlmpc::Actuation actuation_for(const CommonOptions& o) {
-  if (o.mpc != "policy") return hlmpc::actuation_from_name(o.mpc, "--mpc");
-  if (o.method == Method::he) return default_actuation;
-  return actuation_of(hlmpc::load_policy(policy_path(o, false)));
-}
+/// The actuation the options run the MPC with (--mpc; "policy" reads the policy file's training
+/// record). Defined in policies.cpp.
+hlmpc::Actuation actuation_for(const CommonOptions& o);
 
 /// The MPC settings of the options' actuation, for scenario type Sc with `scenario` settings
 /// (its road bounds).
@@ -199,29 +177,27 @@ inline hlmpc::LayoutKind layout_of(Method m) {
   return m == Method::se3_crl ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
 }
 
+/// The policy of a learned method's options (policy_path, announced), checked against the
+/// method's layout. Throws std::invalid_argument with a message for the wrong layout. Defined in
+/// policies.cpp.
+hlmpc::Policy load_method_policy(const CommonOptions& o);
+
 /// Returns f(decision_source) for the method's decision source: the human expert for mpc-he, else
 /// the policy of --policy (checked against the method's layout). Throws std::invalid_argument
 /// with a message when a learned method has no policy or the wrong one.
 template <class F>
 auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>& mpc, F&& f) {
-  const std::string name = display_name(o.method);
   if (o.method == Method::he) {
     if (!o.policy.empty()) throw std::invalid_argument("--method mpc-he takes no --policy");
     hlmpc::HumanExpert expert;
     expert.state_weight = mpc.state_weight;
     return f(expert);
   }
-  const std::string path = policy_path(o, true);
-  const hlmpc::PolicyFile file = hlmpc::load_policy(path);
-  if (file.policy.layout() != layout_of(o.method)) {
-    throw std::invalid_argument(
-        "--policy " + path + " has the " + std::string(hlmpc::to_string(file.policy.layout())) +
-        " layout, but " + name + " needs " + std::string(hlmpc::to_string(layout_of(o.method))));
-  }
+  const hlmpc::Policy policy = load_method_policy(o);
   if (layout_of(o.method) == hlmpc::LayoutKind::se3) {
-    return f(hlmpc::PolicyDecision<hlmpc::Se3Layout>{&file.policy});
+    return f(hlmpc::PolicyDecision<hlmpc::Se3Layout>{&policy});
   }
-  return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&file.policy});
+  return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&policy});
 }
 
 /// Calls f(Sc{}) with the scenario type named by the options (--scenario paper or reference;
