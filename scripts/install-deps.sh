@@ -28,4 +28,11 @@ echo "installing: ${missing[*]}"
 sudo=""
 [ "$(id -u)" -eq 0 ] || sudo="sudo"
 $sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# On a throw-away CI machine (.ci/run sets HLMPC_CI=1), dpkg may skip its fsync calls, as
+# Debian's own container images configure it: unpacking the packages above takes about a fifth
+# less time (python3-torch and sumo reinstalled: 17 s against 22 s). Never on a developer's machine,
+# where a crash mid-install must not leave half-written files.
+apt_options=()
+[[ ${HLMPC_CI:-0} != 1 ]] || apt_options+=(-o Dpkg::Options::=--force-unsafe-io)
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+  "${apt_options[@]}" "${missing[@]}"
