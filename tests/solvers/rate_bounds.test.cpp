@@ -2,10 +2,14 @@
 // optimality, agreement between the solvers, and the closed loop.
 #include <doctest/doctest.h>
 
+#include <Eigen/LU>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
+#include "hlmpc/solvers/detail/riccati.hpp"
 #include "mpc_fixtures.hpp"
 
 namespace {
@@ -211,4 +215,107 @@ TEST_CASE_TEMPLATE("a warm closed loop under rate bounds applies inputs a car ca
     converged += r->status == hlmpc::Status::converged;
   }
   CHECK(converged >= 38);
+}
+
+namespace {
+
+// The rows a test fixes in the Riccati recursion: input 1 of stage 2 follows input 1 of stage 1
+// (a rate bound held exactly), input 0 of stage 3 is fixed (an input bound).
+struct TwoFixedRows {
+  static constexpr double follow_step = 0.3, fixed_step = -0.2;
+  bool operator()(int k, int i) const { return (k == 2 && i == 1) || (k == 3 && i == 0); }
+  double step(int k, int) const { return k == 2 ? follow_step : fixed_step; }
+  bool follows_previous(int k, int) const { return k == 2; }
+};
+
+}  // namespace
+
+TEST_CASE("a rate bound held exactly in the Riccati recursion gives the dense KKT solution") {
+  // A random stage-wise QP in z_k = [x_k; u_{k-1}]: diagonal costs, the rate term's cross
+  // coupling -hvv between du_k and du_{k-1}, linear dynamics; two rows fixed (TwoFixedRows).
+  // The recursion's step and the fixed rows' multipliers must be those of the dense KKT system.
+  constexpr int nx = Car::nx, nu = Car::nu, n = 5;
+  using Stage = hlmpc::detail::RiccatiStage<Car>;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0.1, 1.0), sym(-1.0, 1.0);
+  std::vector<Stage> stages(n + 1);
+  for (int k = 0; k <= n; ++k) {
+    Stage& s = stages[k];
+    for (int r = 0; r < nx; ++r) {
+      s.qx(r) = sym(rng);
+      s.hx(r) = unit(rng);
+      for (int c = 0; c < nx; ++c) s.a(r, c) = (r == c ? 1.0 : 0.0) + 0.1 * sym(rng);
+      for (int c = 0; c < nu; ++c) s.b(r, c) = 0.3 * sym(rng);
+    }
+    for (int i = 0; i < nu; ++i) {
+      s.qu(i) = sym(rng);
+      s.hvv(i) = k == 0 ? 0.0 : unit(rng);
+      s.qv(i) = k == 0 ? 0.0 : sym(rng);
+      s.huu(i) = s.hvv(i) + unit(rng);
+    }
+  }
+  REQUIRE(hlmpc::detail::riccati<false>(stages, true, false, 0.0, TwoFixedRows{}));
+  Eigen::Matrix<double, nu * n, 1> du_riccati;
+  std::array<Eigen::Matrix<double, nu, 1>, n> gradient;
+  {
+    Eigen::Matrix<double, nx + nu, 1> dz = Eigen::Matrix<double, nx + nu, 1>::Zero();
+    for (int k = 0; k < n; ++k) {
+      const Stage& s = stages[k];
+      const Eigen::Matrix<double, nu, 1> du = s.gain * dz + s.feedforward;
+      gradient[k] = s.quu * du + s.quz * dz + s.qu_total;
+      du_riccati.segment<nu>(nu * k) = du;
+      Eigen::Matrix<double, nx + nu, 1> next;
+      next.head<nx>() = s.a * dz.head<nx>() + s.b * du;
+      next.tail<nu>() = du;
+      dz = next;
+    }
+  }
+  // Dense: dx = S du (dx_0 = 0), the cost 0.5 du' H du + g' du, the two rows C du = d.
+  constexpr int m = nu * n;
+  Eigen::MatrixXd sens = Eigen::MatrixXd::Zero(nx * (n + 1), m);
+  for (int k = 0; k < n; ++k) {
+    sens.block(nx * (k + 1), 0, nx, m) = stages[k].a * sens.block(nx * k, 0, nx, m);
+    sens.block(nx * (k + 1), nu * k, nx, nu) += stages[k].b;
+  }
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m, m);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(m);
+  for (int k = 0; k <= n; ++k) {
+    const Eigen::MatrixXd sk = sens.block(nx * k, 0, nx, m);
+    h += sk.transpose() * stages[k].hx.asDiagonal() * sk;
+    g += sk.transpose() * stages[k].qx;
+    if (k == n) continue;
+    for (int i = 0; i < nu; ++i) {
+      const int u = nu * k + i;
+      h(u, u) += stages[k].huu(i);
+      g(u) += stages[k].qu(i);
+      if (k == 0) continue;
+      const int v = nu * (k - 1) + i;
+      h(v, v) += stages[k].hvv(i);
+      h(u, v) -= stages[k].hvv(i);
+      h(v, u) -= stages[k].hvv(i);
+      g(v) += stages[k].qv(i);
+    }
+  }
+  Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(m + 2, m + 2);
+  Eigen::VectorXd rhs(m + 2);
+  kkt.topLeftCorner(m, m) = h;
+  rhs.head(m) = -g;
+  kkt(m, nu * 2 + 1) = 1.0;  // du_2,1 - du_1,1 = follow_step
+  kkt(m, nu * 1 + 1) = -1.0;
+  rhs(m) = TwoFixedRows::follow_step;
+  kkt(m + 1, nu * 3 + 0) = 1.0;  // du_3,0 = fixed_step
+  rhs(m + 1) = TwoFixedRows::fixed_step;
+  kkt.topRightCorner(m, 2) = kkt.bottomLeftCorner(2, m).transpose();
+  const Eigen::VectorXd solution = kkt.fullPivLu().solve(rhs);
+  CHECK((du_riccati - solution.head(m)).norm() <= 1e-9 * (1 + solution.head(m).norm()));
+  // The fixed rows' input gradients are minus their multipliers (each row enters u_k with +1).
+  CHECK(gradient[2](1) == doctest::Approx(-solution(m)).epsilon(1e-8));
+  CHECK(gradient[3](0) == doctest::Approx(-solution(m + 1)).epsilon(1e-8));
+  // The free rows are stationary.
+  for (int k = 0; k < n; ++k) {
+    for (int i = 0; i < nu; ++i) {
+      if (TwoFixedRows{}(k, i)) continue;
+      CHECK(std::abs(gradient[k](i)) <= 1e-9);
+    }
+  }
 }

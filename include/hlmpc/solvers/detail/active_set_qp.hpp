@@ -1,7 +1,7 @@
 /// @file
 /// The QP of one SQP step of the active-set solver, solved exactly: a primal active-set method on
 /// the input bounds, the input-rate bounds and the road bounds' exact penalty, each iteration one
-/// Riccati recursion with the active input bounds fixed.
+/// Riccati recursion with the active input bounds and input-rate bounds fixed.
 #pragma once
 
 #include <algorithm>
@@ -34,9 +34,11 @@ struct ActiveSetStage : RiccatiStage<M> {
   std::array<Bound, M::nu> bound{};
   Road road = Road::inside;
   double eta = 0;
-  // Held input-rate bounds of (u_k - u_{k-1}): lower, upper or free. A held one is an
-  // augmented-Lagrangian term with an uncapped multiplier estimate (a hard constraint, unlike a
-  // held road bound), of the given stiffness.
+  // Held input-rate bounds of (u_k - u_{k-1}): lower, upper or free. Where the input is free, a
+  // held one is a fixed row of the recursion (u_k follows u_{k-1}) and rate_eta the multiplier of
+  // the last full QP step. Where the input is also on an input bound (a ramp that ends there),
+  // it is an augmented-Lagrangian term with an uncapped multiplier estimate (a hard constraint,
+  // unlike a held road bound), of the given stiffness, which is zero otherwise.
   std::array<Bound, M::nu> rate{};
   Uv rate_eta = Uv::Zero();
   Uv rate_stiffness = Uv::Zero();
@@ -146,11 +148,19 @@ class ActiveSetQp {
     int max_iterations;
     int& recursions;
 
-    // The active input bounds, as the Riccati recursion fixes them.
+    // The active input bounds and the rate bounds held exactly, as the Riccati recursion fixes
+    // them.
     struct ActiveBounds {
       const Pass* qp;
-      bool operator()(int k, int i) const { return qp->stages[k].bound[i] != Bound::free; }
-      double step(int k, int i) const { return qp->bound_step(qp->stages[k], i); }
+      bool operator()(int k, int i) const {
+        const Stage& s = qp->stages[k];
+        return s.bound[i] != Bound::free || s.rate[i] != Bound::free;
+      }
+      double step(int k, int i) const {
+        const Stage& s = qp->stages[k];
+        return s.bound[i] != Bound::free ? qp->bound_step(s, i) : qp->rate_step(k, i);
+      }
+      bool follows_previous(int k, int i) const { return qp->held_exactly(qp->stages[k], i); }
     };
 
     static constexpr double road_tolerance = 1e-9;  // [m]
@@ -163,6 +173,28 @@ class ActiveSetQp {
     }
     double rate_bound(Bound side, int i) const {
       return mpc.dt * (side == Bound::upper ? mpc.input_rate_upper(i) : mpc.input_rate_lower(i));
+    }
+    // A held rate bound of a free input is a row of the recursion; of an input on its bound, an
+    // augmented-Lagrangian term.
+    static bool held_exactly(const Stage& s, int i) {
+      return s.rate[i] != Bound::free && s.bound[i] == Bound::free;
+    }
+    static bool held_by_term(const Stage& s, int i) {
+      return s.rate[i] != Bound::free && s.bound[i] != Bound::free;
+    }
+    // The row of a rate bound held exactly: du_k,i - du_{k-1},i, from the iterate to the bound.
+    double rate_step(int k, int i) const {
+      const Stage& s = stages[k];
+      const double before = k == 0 ? u_prev(i) : stages[k - 1].u(i);
+      return rate_bound(s.rate[i], i) - (s.u(i) - before);
+    }
+    // Holds rate bound i of stage k on the given side, exactly or by a term, as its input is.
+    void hold_rate(int k, int i, Bound side, double multiplier) {
+      Stage& s = stages[k];
+      s.rate[i] = side;
+      s.rate_eta(i) = multiplier;
+      s.rate_stiffness(i) = 0;
+      if (s.bound[i] != Bound::free) s.rate_stiffness(i) = rate_stiffness(k, i);
     }
     // Stiffness of rate bound i of stage k, held from now on: relative to its input's curvature in
     // the last recursion, which dwarfs the cost Hessian's scale where the input steers a long
@@ -184,7 +216,7 @@ class ActiveSetQp {
         s.huu = s.huu_cost;
         s.hvv = s.hvv_cost;
         for (int i = 0; i < nu; ++i) {
-          if (s.rate[i] == Bound::free) continue;
+          if (!held_by_term(s, i)) continue;
           const double before = k == 0 ? u_prev(i) : stages[k - 1].u(i);
           const double sign = s.rate[i] == Bound::upper ? 1.0 : -1.0;
           const double w = s.rate_stiffness(i);
@@ -199,15 +231,16 @@ class ActiveSetQp {
       }
     }
 
-    // Held rate bounds after a full QP step: released when the multiplier turns negative, else its
-    // estimate is updated. True when the set changed or a held bound is not met yet.
+    // Rate bounds held by a term, after a full QP step: released when the multiplier turns
+    // negative, else its estimate is updated. True when the set changed or a held bound is not met
+    // yet.
     bool update_held_rates() {
       const int n = mpc.horizon;
       bool changed = false;
       for (int k = 0; k < n; ++k) {
         Stage& s = stages[k];
         for (int i = 0; i < nu; ++i) {
-          if (s.rate[i] == Bound::free) continue;
+          if (!held_by_term(s, i)) continue;
           const double w = s.u(i) + s.du(i) - before_qp(k, i);
           const double past = w - rate_bound(s.rate[i], i);
           const double outward = s.rate[i] == Bound::upper ? past : -past;
@@ -239,9 +272,23 @@ class ActiveSetQp {
                              : w < rate_bound(Bound::lower, i) - rate_tolerance ? Bound::lower
                                                                                 : Bound::free;
           if (side == Bound::free) continue;
-          s.rate[i] = side;
-          s.rate_eta(i) = 0;
-          s.rate_stiffness(i) = rate_stiffness(k, i);
+          hold_rate(k, i, side, 0.0);
+        }
+      }
+    }
+
+    // The held rate bounds' representation made consistent with the inputs' active set (which the
+    // solver's start and shift set): a stiffness exactly where a bound is held by a term.
+    void settle_held_rates() {
+      const int n = mpc.horizon;
+      for (int k = 0; k < n; ++k) {
+        Stage& s = stages[k];
+        for (int i = 0; i < nu; ++i) {
+          if (held_exactly(s, i)) {
+            s.rate_stiffness(i) = 0;
+          } else if (held_by_term(s, i) && s.rate_stiffness(i) == 0) {
+            s.rate_stiffness(i) = rate_stiffness(k, i);
+          }
         }
       }
     }
@@ -308,8 +355,9 @@ class ActiveSetQp {
       return (s.bound[i] == Bound::lower ? mpc.input_lower(i) : mpc.input_upper(i)) - s.u(i);
     }
 
-    // Frees fixed inputs whose multiplier has the wrong sign: all of them the first time in a QP,
-    // then only the most negative one (which guarantees progress when the first release does not).
+    // Frees the fixed rows (input bounds, rate bounds held exactly) whose multiplier has the wrong
+    // sign: all of them the first time in a QP, then only the most negative one (which guarantees
+    // progress when the first release does not). A rate bound held exactly keeps its multiplier.
     bool release_inputs(bool first) {
       const int n = mpc.horizon;
       const double dual_tol = 1e-8 * scales.kkt;
@@ -319,13 +367,16 @@ class ActiveSetQp {
       for (int k = 0; k < n; ++k) {
         Stage& s = stages[k];
         for (int i = 0; i < nu; ++i) {
-          if (s.bound[i] == Bound::free) continue;
-          // Multiplier of the bound: +g at a lower bound, -g at an upper one.
-          const double lambda =
-              s.bound[i] == Bound::lower ? s.input_gradient(i) : -s.input_gradient(i);
+          const bool exact_rate = held_exactly(s, i);
+          if (s.bound[i] == Bound::free && !exact_rate) continue;
+          // Multiplier of the bound: +g at a lower bound, -g at an upper one (of the input, or of
+          // the rate, which the row's u_k enters with the same sign).
+          const Bound side = exact_rate ? s.rate[i] : s.bound[i];
+          const double lambda = side == Bound::lower ? s.input_gradient(i) : -s.input_gradient(i);
+          if (exact_rate) s.rate_eta(i) = std::max(lambda, 0.0);
           if (lambda >= -dual_tol) continue;
           if (first) {
-            s.bound[i] = Bound::free;
+            release(k, i);
             changed = true;
           } else if (lambda < worst) {
             worst = lambda;
@@ -335,10 +386,23 @@ class ActiveSetQp {
         }
       }
       if (worst_k >= 0) {
-        stages[worst_k].bound[worst_i] = Bound::free;
+        release(worst_k, worst_i);
         changed = true;
       }
       return changed;
+    }
+
+    // Frees row i of stage k: its input bound (a rate bound held there by a term is then held
+    // exactly), or else its rate bound.
+    void release(int k, int i) {
+      Stage& s = stages[k];
+      if (s.bound[i] != Bound::free) {
+        s.bound[i] = Bound::free;
+        s.rate_stiffness(i) = 0;
+      } else {
+        s.rate[i] = Bound::free;
+        s.rate_eta(i) = 0;
+      }
     }
 
     // Held road bounds after a full QP step: released when the multiplier turns negative, paid for
@@ -395,11 +459,15 @@ class ActiveSetQp {
     bool solve_qp(double regularisation) {
       const int n = mpc.horizon;
       {
+        if (rates) settle_held_rates();
         Xv dx = Xv::Zero();
         for (int k = 0; k < n; ++k) {
           Stage& s = stages[k];
           for (int i = 0; i < nu; ++i) {
             s.du_qp(i) = s.bound[i] == Bound::free ? 0.0 : bound_step(s, i);
+            if (rates && held_exactly(s, i)) {
+              s.du_qp(i) = (k == 0 ? 0.0 : stages[k - 1].du_qp(i)) + rate_step(k, i);
+            }
           }
           s.dx_qp = dx;
           dx = s.a * dx + s.b * s.du_qp;
@@ -479,14 +547,18 @@ class ActiveSetQp {
           }
           Stage& b = stages[block_k];
           if (block_rate != Bound::free) {
-            b.rate[block_i] = block_rate;
-            b.rate_eta(block_i) = 0;
-            b.rate_stiffness(block_i) = 0;
-            b.rate_stiffness(block_i) = rate_stiffness(block_k, block_i);
+            hold_rate(block_k, block_i, block_rate, 0.0);
           } else if (block_i >= 0) {
             const double mid = 0.5 * (mpc.input_lower(block_i) + mpc.input_upper(block_i));
             b.bound[block_i] = b.u(block_i) + b.du_qp(block_i) < mid ? Bound::lower : Bound::upper;
             b.du_qp(block_i) = bound_step(b, block_i);
+            // A ramp that ends on the bound: the input bound is held instead of the rate bound,
+            // which is held again (by a term) if the input before moves beyond it.
+            if (b.rate[block_i] != Bound::free) {
+              b.rate[block_i] = Bound::free;
+              b.rate_eta(block_i) = 0;
+              b.rate_stiffness(block_i) = 0;
+            }
           } else {
             const bool upper = b.x(iy) + b.dx_qp(iy) > 0.5 * (mpc.lateral_min + mpc.lateral_max);
             b.eta = b.road == Road::inside ? 0.0 : mpc.road_penalty;
@@ -500,7 +572,10 @@ class ActiveSetQp {
         }
         const bool roads = update_held_roads();
         const bool held_rates = rates && update_held_rates();
-        const bool inputs = release_inputs(!released);
+        // Under rate bounds only the most negative one, from the first release on: freeing all of
+        // them at once made the steps that follow hold most of them again, one recursion each
+        // (docs/benchmarks.md).
+        const bool inputs = release_inputs(!released && !rates);
         released = released || inputs;
         if (!roads && !held_rates && !inputs) return true;
       }

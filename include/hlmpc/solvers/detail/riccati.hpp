@@ -52,14 +52,18 @@ struct RiccatiStage {
   Uv qu_total = Uv::Zero();
 };
 
-/// No input fixed (the interior point keeps its bounds by barriers).
+/// No input fixed (the interior point keeps its bounds by barriers). A fixed input's row is
+/// du_i = step, or, where it `follows_previous`, du_i = du_{k-1},i + step (an input-rate bound held
+/// exactly: feedback on the previous input, which z_k carries).
 struct NoFixedInputs {
   constexpr bool operator()(int, int) const { return false; }
   constexpr double step(int, int) const { return 0.0; }
+  constexpr bool follows_previous(int, int) const { return false; }
 };
 
 /// The backward recursion over `stages` (0..N). With `factor`, Q_uu is formed, the fixed inputs
-/// eliminated (their rows become du_i = fixed.step(k, i), with zero feedback) and the value
+/// eliminated (their rows become du_i = fixed.step(k, i), with zero feedback, or with feedback on
+/// du_{k-1},i where they follow the previous input) and the value
 /// function's Hessian propagated; without, only the gradients are (a second right-hand side on
 /// the same factorisation, as for a predictor-corrector). `exact` adds the dynamics' curvature;
 /// `regularisation` is added to the input and state Hessians. `with_defects` propagates the
@@ -107,12 +111,25 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
       s.quu.diagonal().array() += regularisation;
       Um reduced = s.quu;
       Uz rz = s.quz;
+      bool follows = false;
       for (int i = 0; i < nu; ++i) {
         if (!fixed(k, i)) continue;
         reduced.row(i).setZero();
         reduced.col(i).setZero();
         reduced(i, i) = 1.0;
         rz.row(i).setZero();
+        follows = follows || fixed.follows_previous(k, i);
+      }
+      if (follows) {
+        // A following row's feedback moves to the free rows' right-hand side, as its step does.
+        for (int i = 0; i < nu; ++i) {
+          if (fixed(k, i) && fixed.follows_previous(k, i)) rz.col(nx + i) += s.quu.col(i);
+        }
+        for (int i = 0; i < nu; ++i) {
+          if (!fixed(k, i)) continue;
+          rz.row(i).setZero();
+          if (fixed.follows_previous(k, i)) rz(i, nx + i) = -1.0;
+        }
       }
       if (Eigen::LLT<Um>(reduced).info() != Eigen::Success) return false;
       // The fixed-size inverse is closed-form for small nu, far cheaper than triangular solves.
@@ -120,8 +137,8 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
       s.gain.noalias() = -s.quu_inv * rz;
       if (k > 0) {
         // Value function of the closed loop under the policy. In the free rows the policy is
-        // stationary and the fixed rows have no feedback, so the cross terms K' (Quu K + Quz)
-        // vanish, as without fixed inputs.
+        // stationary, so of the cross terms K' (Quu K + Quz) only the fixed rows' remain: none
+        // where they have no feedback, as without fixed inputs.
         auto& p = s.p_mat;
         p.setZero();
         p.template topLeftCorner<nx, nx>() = s.a.transpose() * pxx * s.a;
@@ -130,6 +147,12 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
         p.template topLeftCorner<nx, nx>().diagonal().array() += regularisation;
         p.template bottomRightCorner<nu, nu>().diagonal() = s.hvv;
         p.noalias() += s.quz.transpose() * s.gain;
+        if (follows) {
+          const Uz stationarity = s.quu * s.gain + s.quz;
+          for (int i = 0; i < nu; ++i) {
+            if (fixed(k, i) && fixed.follows_previous(k, i)) p.row(nx + i) += stationarity.row(i);
+          }
+        }
         p = 0.5 * (p + p.transpose()).eval();  // symmetric to round-off
       }
     }
@@ -147,6 +170,10 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
       s.p_vec.template head<nx>() = s.qx + s.a.transpose() * y.template head<nx>();
       s.p_vec.template tail<nu>() = s.qv;
       s.p_vec.noalias() += s.quz.transpose() * s.feedforward;
+      for (int i = 0; i < nu; ++i) {
+        if (!fixed(k, i) || !fixed.follows_previous(k, i)) continue;
+        s.p_vec(nx + i) += s.quu.row(i).dot(s.feedforward) + s.qu_total(i);
+      }
     }
   }
   return true;
