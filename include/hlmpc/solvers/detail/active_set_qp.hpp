@@ -36,9 +36,10 @@ struct ActiveSetStage : RiccatiStage<M> {
   double eta = 0;
   // Held input-rate bounds of (u_k - u_{k-1}): lower, upper or free. Where the input is free, a
   // held one is a fixed row of the recursion (u_k follows u_{k-1}) and rate_eta the multiplier of
-  // the last full QP step. Where the input is also on an input bound (a ramp that ends there),
-  // it is an augmented-Lagrangian term with an uncapped multiplier estimate (a hard constraint,
-  // unlike a held road bound), of the given stiffness, which is zero otherwise.
+  // the last full QP step. Where the input is on an input bound too (a ramp that reaches the bound
+  // gives up its rate bound; this is one met again as the input before moves), it is an
+  // augmented-Lagrangian term with an uncapped multiplier estimate (a hard constraint, unlike a
+  // held road bound), of the given stiffness, which is zero otherwise.
   std::array<Bound, M::nu> rate{};
   Uv rate_eta = Uv::Zero();
   Uv rate_stiffness = Uv::Zero();
