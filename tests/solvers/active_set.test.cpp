@@ -14,6 +14,24 @@ hlmpc::ActiveSetSolverSettings cold_start(ColdStart c) {
   return s;
 }
 
+// The interior-point minimum a cold active-set solve with settings `s` starts from: the centred
+// steps' when they converge within s.cold_start_centred_iterations, else the corrector's (the
+// structured solver's defaults).
+double start_minimum_cost(const hlmpc::MpcProblem<Car>& problem, const hlmpc::MpcInstance<Car>& in,
+                          const hlmpc::ActiveSetSolverSettings& s = {}) {
+  if (s.cold_start_centred_iterations > 0) {
+    hlmpc::StructuredSolverSettings centred;
+    centred.second_order_correction = false;
+    centred.max_iterations = s.cold_start_centred_iterations;
+    hlmpc::StructuredSolver<Car> ip(problem, centred);
+    const auto& r = ip.solve(in);
+    if (r.status == hlmpc::Status::converged) return r.cost;
+  }
+  hlmpc::StructuredSolver<Car> ip(problem);
+  const auto& r = ip.solve(in);
+  return r.status == hlmpc::Status::converged ? r.cost : NAN;
+}
+
 // One receding-horizon step: apply the first input, advance time and the goal.
 template <class R>
 void advance(const hlmpc::MpcProblem<Car>& problem, const R& r, hlmpc::MpcInstance<Car>& in) {
@@ -70,24 +88,41 @@ TEST_CASE("active-set solver: converged, first-order optimal, inputs exactly wit
 
 TEST_CASE("active-set and interior-point solvers reach the same optimal cost") {
   // From the interior-point solution the active-set solver only polishes (the same local
-  // minimum); from zero inputs it may end in a neighbouring minimum of this non-convex problem,
-  // which lies within about 1e-3 in relative cost on these instances.
+  // minimum), whether that start took centred steps (the default) or the corrector's (the
+  // structured solver's defaults); from zero inputs, or from the other interior point, it may
+  // end in a neighbouring minimum of this non-convex problem, which lies within about 1e-3 in
+  // relative cost on these instances.
   const hlmpc::MpcProblem<Car> problem;
   hlmpc::StructuredSolver<Car> ip(problem);
-  hlmpc::ActiveSetSolver<Car> seeded(problem, cold_start(ColdStart::interior_point));
+  hlmpc::ActiveSetSolverSettings corrector_start = cold_start(ColdStart::interior_point);
+  corrector_start.cold_start_centred_iterations = 0;
+  hlmpc::ActiveSetSolver<Car> seeded(problem, corrector_start);
+  hlmpc::ActiveSetSolver<Car> centred_first(problem, cold_start(ColdStart::interior_point));
   hlmpc::ActiveSetSolver<Car> from_zero(problem, cold_start(ColdStart::active_set));
   std::mt19937_64 rng(21);
-  int compared = 0, seeded_converged = 0, zero_compared = 0;
+  int compared = 0, seeded_converged = 0, zero_compared = 0, centred_compared = 0;
   for (int i = 0; i < 8; ++i) {
+    CAPTURE(i);
     const auto in = hlmpc_test::random_instance(rng, problem.settings());
     const auto& a = ip.solve(in);
     const auto& b = seeded.solve(in);
     const auto& c = from_zero.solve(in);
+    const auto& d = centred_first.solve(in);
     seeded_converged += b.status == hlmpc::Status::converged;
+    seeded_converged += d.status == hlmpc::Status::converged;
     if (a.status == hlmpc::Status::converged && b.status == hlmpc::Status::converged) {
       ++compared;
       CHECK(std::abs(b.cost - a.cost) / a.cost < 1e-4);
       CHECK(b.cost <= a.cost * (1 + 1e-9));  // exactly on the bounds: never worse
+    }
+    const double start = start_minimum_cost(problem, in);
+    if (std::isfinite(start) && d.status == hlmpc::Status::converged) {
+      ++centred_compared;
+      CHECK(std::abs(d.cost - start) / start < 1e-4);
+      CHECK(d.cost <= start * (1 + 1e-9));
+    }
+    if (a.status == hlmpc::Status::converged && d.status == hlmpc::Status::converged) {
+      CHECK(std::abs(d.cost - a.cost) / a.cost < 5e-3);
     }
     if (a.status == hlmpc::Status::converged && c.status == hlmpc::Status::converged) {
       ++zero_compared;
@@ -95,8 +130,9 @@ TEST_CASE("active-set and interior-point solvers reach the same optimal cost") {
     }
   }
   // Seeded, it converges even where the interior point stops at its cap (2 of these 8).
-  CHECK(seeded_converged == 8);
+  CHECK(seeded_converged == 16);
   CHECK(compared >= 5);
+  CHECK(centred_compared >= 5);
   CHECK(zero_compared >= 3);
 }
 
@@ -167,8 +203,8 @@ TEST_CASE("active-set solver holds a road bound that the optimum touches") {
   Eigen::VectorXd z(13);
   z << 60, 6.0, 0, 6, 0, 0, 1, 10, 1, 1, 1, 1, 2;
   in.tracking = hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
-  hlmpc::StructuredSolver<Car> ip(problem);
-  const double ip_cost = ip.solve(in).cost;
+  const double ip_cost = start_minimum_cost(problem, in);
+  REQUIRE(std::isfinite(ip_cost));
   for (const ColdStart c : {ColdStart::interior_point, ColdStart::active_set}) {
     CAPTURE(static_cast<int>(c));
     hlmpc::ActiveSetSolver<Car> solver(problem, cold_start(c));
@@ -226,6 +262,10 @@ TEST_CASE("active-set settings are validated") {
   s.max_qp_iterations = 0;
   CHECK_THROWS_AS(s.validate(), hlmpc::invalid_argument);
   s = {};
+  s.cold_start_centred_iterations = -1;
+  CHECK_THROWS_WITH_AS(s.validate(), doctest::Contains("cold_start_centred_iterations"),
+                       hlmpc::invalid_argument);
+  s = {};
   s.road_stiffness = -1;
   CHECK_THROWS_AS(s.validate(), hlmpc::invalid_argument);
   s = {};
@@ -240,6 +280,7 @@ TEST_CASE("active-set solver: the kinematic model and a broken model") {
   hlmpc::MpcInstance<hlmpc::KinematicBicycle> in;
   in.x0 << 30, -2.5, 0.05, 5;
   in.x_goal << 60, -1.5, 0, 6;
+  // (Its cold start's centred steps stall on this instance: the corrector's start takes over.)
   const auto& r = solver.solve(in);
   CHECK(r.status == hlmpc::Status::converged);
   CHECK(hlmpc_test::projected_gradient(problem, in, r.u) < 1e-6);

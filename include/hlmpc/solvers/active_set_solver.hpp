@@ -120,8 +120,30 @@ class ActiveSetSolver {
     return c;
   }
 
+  // The interior-point cold start: centred steps first, then, if they have not converged, the
+  // corrector's from the start again, within what is left of the deadline. A warm solve that
+  // restarts cold takes the corrector's directly: its problems are the hard ones, on which the
+  // centred steps stall.
+  const SolveResult<M>& interior_point_start(bool restart) {
+    StructuredSolverSettings c = cold_settings(settings_);
+    if (settings_.cold_start_centred_iterations > 0 && !restart) {
+      StructuredSolverSettings centred = c;
+      centred.second_order_correction = false;
+      centred.max_iterations = settings_.cold_start_centred_iterations;
+      cold_solver_.set_settings(centred);
+      const SolveResult<M>& r = cold_solver_.solve(in());
+      cold_iterations_ += r.iterations;
+      c.deadline -= std::chrono::duration<double>(Clock::now() - t0_).count();
+      if (r.status == Status::converged || c.deadline <= 0) return r;
+    }
+    cold_solver_.set_settings(c);
+    const SolveResult<M>& r = cold_solver_.solve(in());
+    cold_iterations_ += r.iterations;
+    return r;
+  }
+
   // ---------------------------------------------------------------- start point
-  void initialise(WarmStart start) {
+  void initialise(WarmStart start, bool restart = false) {
     const int n = horizon();
     const bool warm = record_.has_solution && start != WarmStart::cold;
     warm_started_ = warm || record_.initial_inputs != nullptr;
@@ -133,8 +155,7 @@ class ActiveSetSolver {
       for (int k = 0; k < n; ++k) stages_[k].u = record_.initial_inputs->col(k);
       seeded = true;
     } else if (!warm && settings_.cold_start == Settings::ColdStart::interior_point) {
-      const SolveResult<M>& r = cold_solver_.solve(in());
-      cold_iterations_ += r.iterations;
+      const SolveResult<M>& r = interior_point_start(restart);
       if (r.usable()) {
         for (int k = 0; k < n; ++k) stages_[k].u = r.u.col(k);
         seeded = true;
@@ -244,7 +265,7 @@ class ActiveSetSolver {
       record_.result.status = Status::max_iterations;
       record_.result.message.clear();
       record_.initial_inputs = nullptr;  // a given start is abandoned as a warm one is
-      initialise(WarmStart::cold);
+      initialise(WarmStart::cold, true);
       record_.result.iterations = cold_iterations_ + sqp;
     };
     for (int since_start = 0;; ++since_start) {
@@ -498,6 +519,7 @@ class ActiveSetSolver {
   int cold_iterations_ = 0;          // the interior point's, in this solve
   bool warm_started_ = false;        // from a previous solution or given inputs: may restart cold
   bool seeded_ = false;              // this solve started from the interior point's solution
+  Clock::time_point t0_;             // when this solve started
   detail::SolveRecord<M> record_;    // the result, the instance, the given start, the residual
   double regularisation_ = 0.0;
   double kkt_scale_ = 1.0;      // of the dual tolerance: the multipliers' typical size
@@ -547,6 +569,7 @@ const SolveResult<M>& ActiveSetSolver<M>::solve(const MpcInstance<M>& instance,
 template <VehicleModel M>
 const SolveResult<M>& ActiveSetSolver<M>::solve(const MpcInstance<M>& instance, WarmStart start) {
   return record_.run(problem_, instance, stages_, [&](Clock::time_point t0) {
+    t0_ = t0;
     qp_.reset_recursions();
     cold_iterations_ = 0;
     initialise(start);

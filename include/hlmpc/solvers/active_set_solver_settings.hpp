@@ -24,6 +24,12 @@ struct ActiveSetSolverSettings {
   /// SQP iterations after which a warm solve that has not converged (or one that stalls) restarts
   /// once from the interior-point cold start; 0: never. Not in real-time-iteration mode.
   int cold_restart_after = 30;
+  /// Centred interior-point steps (without Mehrotra's second-order term) that the cold start
+  /// takes first; if they have not converged by then, it starts again with the corrector (the
+  /// structured solver's default, up to its 200 iterations). The centred steps are cheaper and,
+  /// on the programs' lane changes, fewer, but on some problems they stall (docs/mpc.md).
+  /// 0: the corrector from the start.
+  int cold_start_centred_iterations = 40;
   /// Riccati recursions per solve after which it stops with status max_iterations: a bound on
   /// the work of the rare solves whose active set keeps changing.
   int max_recursions = 3000;
@@ -44,6 +50,8 @@ struct ActiveSetSolverSettings {
     detail::require_stopping_criteria(max_iterations, tolerance, deadline);
     detail::require(cold_restart_after >= 0, "cold_restart_after", cold_restart_after,
                     "must be non-negative");
+    detail::require(cold_start_centred_iterations >= 0, "cold_start_centred_iterations",
+                    cold_start_centred_iterations, "must be non-negative");
     detail::require(max_recursions >= 1, "max_recursions", max_recursions, "must be at least 1");
     detail::require(max_qp_iterations >= 1, "max_qp_iterations", max_qp_iterations,
                     "must be at least 1");
