@@ -266,6 +266,10 @@ TEST_CASE("active-set settings are validated") {
   CHECK_THROWS_WITH_AS(s.validate(), doctest::Contains("cold_start_centred_iterations"),
                        hlmpc::invalid_argument);
   s = {};
+  s.cold_start_iterations = 0;
+  CHECK_THROWS_WITH_AS(s.validate(), doctest::Contains("cold_start_iterations"),
+                       hlmpc::invalid_argument);
+  s = {};
   s.road_stiffness = -1;
   CHECK_THROWS_AS(s.validate(), hlmpc::invalid_argument);
   s = {};

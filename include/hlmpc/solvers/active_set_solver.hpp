@@ -117,6 +117,7 @@ class ActiveSetSolver {
     StructuredSolverSettings c;
     c.tolerance = s.tolerance;
     c.deadline = s.deadline;
+    c.max_iterations = s.cold_start_iterations;
     return c;
   }
 

@@ -30,6 +30,10 @@ struct ActiveSetSolverSettings {
   /// on the programs' lane changes, fewer, but on some problems they stall (docs/mpc.md).
   /// 0: the corrector from the start.
   int cold_start_centred_iterations = 40;
+  /// Iteration cap of the corrector's interior-point cold start, after which the SQP takes over
+  /// from its last iterate: the interior point is only a seed, and on MPC-HE's hard problems
+  /// its iterations 100-200 cost more than the SQP saves by them (docs/mpc.md).
+  int cold_start_iterations = 100;
   /// Riccati recursions per solve after which it stops with status max_iterations: a bound on
   /// the work of the rare solves whose active set keeps changing.
   int max_recursions = 3000;
@@ -52,6 +56,8 @@ struct ActiveSetSolverSettings {
                     "must be non-negative");
     detail::require(cold_start_centred_iterations >= 0, "cold_start_centred_iterations",
                     cold_start_centred_iterations, "must be non-negative");
+    detail::require(cold_start_iterations >= 1, "cold_start_iterations", cold_start_iterations,
+                    "must be at least 1");
     detail::require(max_recursions >= 1, "max_recursions", max_recursions, "must be at least 1");
     detail::require(max_qp_iterations >= 1, "max_qp_iterations", max_qp_iterations,
                     "must be at least 1");
