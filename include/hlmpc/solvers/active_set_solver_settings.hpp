@@ -26,7 +26,7 @@ struct ActiveSetSolverSettings {
   int cold_restart_after = 30;
   /// Centred interior-point steps (without Mehrotra's second-order term) that the cold start
   /// takes first; if they have not converged by then, it starts again with the corrector (the
-  /// structured solver's default, up to its 200 iterations). The centred steps are cheaper and,
+  /// structured solver's default, up to cold_start_iterations). The centred steps are cheaper and,
   /// on the programs' lane changes, fewer, but on some problems they stall (docs/mpc.md).
   /// 0: the corrector from the start.
   int cold_start_centred_iterations = 40;
