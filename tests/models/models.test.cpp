@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -69,6 +71,77 @@ TEST_CASE_TEMPLATE("conformance: analytic Jacobians, finite outputs", M, hlmpc::
   }
   CHECK(worst_fd < 1e-6);
   CHECK(worst_ad < 1e-10);
+}
+
+namespace {
+
+// A model whose declaration is wrong: its Jacobians vary with the heading, which it leaves out.
+struct HeadingLeftOut : hlmpc::DynamicBicycle {
+  std::array<bool, nx + nu> jacobian_variables() const {
+    return {false, false, false, true, true, true, false, true};
+  }
+};
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("the declared Jacobian variables hold, and the curvature skips only those", M,
+                   hlmpc::DynamicBicycle, DynamicRk4, hlmpc::KinematicBicycle) {
+  const M model;
+  const auto varies = hlmpc::jacobian_variables(model);
+  CHECK(std::count(varies.begin(), varies.end(), false) >= 2);  // at least the position
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> costate(0.0, 100.0);
+  for (int trial = 0; trial < 100; ++trial) {
+    const auto p = random_point<M>(rng, min_speed<M>());
+    REQUIRE(hlmpc::testing::undeclared_jacobian_variable(model, p.x, p.u, 0.1) == -1);
+    hlmpc::State<M> lambda;
+    for (int i = 0; i < M::nx; ++i) lambda(i) = costate(rng);
+    hlmpc::StateJacobian<M> a;
+    hlmpc::InputJacobian<M> b;
+    model.jacobians(p.x, p.u, 0.1, a, b);
+    const auto skipped = hlmpc::weighted_dynamics_curvature(model, p.x, p.u, 0.1, lambda, a, b);
+    // The same curvature by every direction: exactly, not to round-off.
+    struct All : M {
+      std::array<bool, M::nx + M::nu> jacobian_variables() const {
+        std::array<bool, M::nx + M::nu> all{};
+        all.fill(true);
+        return all;
+      }
+    };
+    const All all;
+    const auto full = hlmpc::weighted_dynamics_curvature(all, p.x, p.u, 0.1, lambda, a, b);
+    REQUIRE(skipped == full);
+  }
+}
+
+namespace {
+
+// A model that declares nothing: its Jacobians may vary with everything.
+struct Undeclared {
+  static constexpr int nx = 2, nu = 1, lateral_position_index = 1;
+  hlmpc::State<Undeclared> step(const hlmpc::State<Undeclared>& x,
+                                const hlmpc::Input<Undeclared>& u, double dt) const {
+    return {x(0) + dt * u(0), x(1) + dt * x(0)};
+  }
+  void jacobians(const hlmpc::State<Undeclared>&, const hlmpc::Input<Undeclared>&, double dt,
+                 hlmpc::StateJacobian<Undeclared>& a, hlmpc::InputJacobian<Undeclared>& b) const {
+    a << 1, 0, dt, 1;
+    b << dt, 0;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a model without a declaration has every Jacobian variable") {
+  const auto varies = hlmpc::jacobian_variables(Undeclared{});
+  CHECK(std::all_of(varies.begin(), varies.end(), [](bool v) { return v; }));
+}
+
+TEST_CASE("a Jacobian variable left out of the declaration is found") {
+  const HeadingLeftOut model;
+  const hlmpc::DynamicBicycle::StateVector x(1.0, 2.0, 0.3, 12.0, 0.2, 0.1);
+  const hlmpc::DynamicBicycle::InputVector u(0.5, 0.05);
+  CHECK(hlmpc::testing::undeclared_jacobian_variable(model, x, u, 0.1) == 2);
 }
 
 TEST_CASE("dynamic bicycle: the discrete step keeps the v_y memory term") {

@@ -13,7 +13,9 @@ namespace hlmpc {
 /// It states its dimensions (`nx`, `nu`), which state entry is the lateral position (used by the
 /// road bounds of the MPC), the discrete step `x+ = step(x, u, dt)` and its analytic Jacobians
 /// `A = d step / d x`, `B = d step / d u`. Models are immutable: `step` and `jacobians` are const,
-/// so one model object may be shared between threads.
+/// so one model object may be shared between threads. Optionally, a const
+/// `jacobian_variables()` returns `std::array<bool, nx + nu>`: which entries of `[x; u]` the
+/// Jacobians vary with; the exact-Hessian solvers skip the others (hlmpc/core/numerical_diff.hpp).
 template <class M>
 concept VehicleModel = requires(const M& m, const State<M>& x, const Input<M>& u, double dt,
                                 StateJacobian<M>& a, InputJacobian<M>& b) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "hlmpc/core/concepts.hpp"
@@ -34,9 +35,29 @@ void numerical_jacobians(const M& model, const State<M>& x, const Input<M>& u, d
 
 namespace hlmpc {
 
+/// Which entries of `[x; u]` the model's Jacobians vary with: its `jacobian_variables()` where it
+/// declares them (an optional member, see VehicleModel), else all of them.
+template <VehicleModel M>
+std::array<bool, M::nx + M::nu> jacobian_variables(const M& model) {
+  if constexpr (requires {
+                  {
+                    model.jacobian_variables()
+                    } -> std::convertible_to<std::array<bool, M::nx + M::nu>>;
+                }) {
+    return model.jacobian_variables();
+  } else {
+    std::array<bool, M::nx + M::nu> all{};
+    all.fill(true);
+    return all;
+  }
+}
+
 /// Curvature of the dynamics weighted by a costate: the Hessian of `lambda' step(x, u)` with
 /// respect to `[x; u]`, by forward differences of the model's analytic Jacobians (`a`, `b` are
 /// the Jacobians at (x, u)); symmetrised. Used for exact-Hessian Newton steps with any model.
+/// The directions the Jacobians do not vary with (jacobian_variables) are zero without a
+/// difference: on the bicycles, three of eight, which the exact Hessian paid for in every stage
+/// of every iteration.
 template <VehicleModel M>
 Eigen::Matrix<double, M::nx + M::nu, M::nx + M::nu> weighted_dynamics_curvature(
     const M& model, const State<M>& x, const Input<M>& u, double dt, const State<M>& lambda,
@@ -45,7 +66,12 @@ Eigen::Matrix<double, M::nx + M::nu, M::nx + M::nu> weighted_dynamics_curvature(
   StateJacobian<M> ap;
   InputJacobian<M> bp;
   Eigen::Matrix<double, n, n> h;
+  const std::array<bool, n> varies = jacobian_variables(model);
   for (int j = 0; j < n; ++j) {
+    if (!varies[j]) {
+      h.col(j).setZero();
+      continue;
+    }
     State<M> xp = x;
     Input<M> up = u;
     const double step = 1e-7 * std::max(1.0, std::abs(j < nx ? x(j) : u(j - nx)));

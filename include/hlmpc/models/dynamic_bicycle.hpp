@@ -2,6 +2,7 @@
 /// Ge et al.'s numerically stable dynamic bicycle model (IV 2021), the paper's Eq. 1.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -147,6 +148,13 @@ class DynamicBicycle {
     a(5, 4) = dt * lk / d2;
     a(5, 5) = iz * vx / d2;
     b(5, 1) = -dt * lf * kf * vx / d2;
+  }
+
+  /// The entries of [x; u] the Jacobians vary with: not the position (the dynamics are the same
+  /// everywhere on the plane), and, with the stable discrete step, not the acceleration (x+ is
+  /// affine in it; RK4's inner stages move v_x by it).
+  std::array<bool, nx + nu> jacobian_variables() const {
+    return {false, false, true, true, true, true, integrator_ == Integrator::rk4, true};
   }
 
   /// Continuous rate form dx/dt of the dynamic bicycle (divides by v_x).

@@ -2,6 +2,7 @@
 /// Kinematic bicycle model: the second model, which shows that models swap at compile time.
 #pragma once
 
+#include <array>
 #include <cmath>
 
 #include "hlmpc/core/exceptions.hpp"
@@ -75,6 +76,12 @@ class KinematicBicycle {
     a(2, 3) = dt * t / p_.wheelbase;
     b(2, 1) = dt * x(3) * (1.0 + t * t) / p_.wheelbase;
     b(3, 0) = dt;
+  }
+
+  /// The entries of [x; u] the Jacobians vary with: heading, speed and steering (not the
+  /// position, nor the acceleration, in which x+ is affine).
+  std::array<bool, nx + nu> jacobian_variables() const {
+    return {false, false, true, true, false, true};
   }
 
  private:

@@ -60,4 +60,27 @@ double jacobian_error_vs_autodiff(const M& model, const State<M>& x, const Input
   return std::max(max_relative_error(a, a_ad), max_relative_error(b, b_ad));
 }
 
+/// The first entry of `[x; u]` that the model declares its Jacobians do not vary with
+/// (`jacobian_variables()`) but whose change moves them at (x, u), tried with small and large
+/// changes; -1 when the declaration holds there. A wrong declaration makes the exact Hessian
+/// wrong, so a model that declares one should pass this at many points.
+template <VehicleModel M>
+int undeclared_jacobian_variable(const M& model, const State<M>& x, const Input<M>& u, double dt) {
+  const auto varies = jacobian_variables(model);
+  StateJacobian<M> a, ap;
+  InputJacobian<M> b, bp;
+  model.jacobians(x, u, dt, a, b);
+  for (int j = 0; j < M::nx + M::nu; ++j) {
+    if (varies[j]) continue;
+    for (const double change : {1e-7, 1e-3, 0.1, 1.0, 10.0}) {
+      State<M> xp = x;
+      Input<M> up = u;
+      (j < M::nx ? xp(j) : up(j - M::nx)) += change;
+      model.jacobians(xp, up, dt, ap, bp);
+      if (ap != a || bp != b) return j;
+    }
+  }
+  return -1;
+}
+
 }  // namespace hlmpc::testing
