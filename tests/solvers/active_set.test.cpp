@@ -1,6 +1,10 @@
 #include <doctest/doctest.h>
 
+#include <random>
+#include <vector>
+
 #include "../mpc_fixtures.hpp"
+#include "hlmpc/solvers/detail/riccati.hpp"
 
 using hlmpc_test::Car;
 
@@ -368,5 +372,70 @@ TEST_CASE("both Riccati solvers start a cold solve from given inputs, and check 
                          hlmpc::invalid_argument);
     // The refused start leaves nothing behind: the next cold solve is the usual one.
     CHECK(active_set.solve(in).cost == doctest::Approx(reference.cost).epsilon(1e-12));
+  }
+}
+
+namespace {
+
+// Fixed rows of a recursion: input 1 of every third stage, following the previous input at every
+// sixth (a held rate bound), input 0 of stage `extra` as well.
+struct SomeFixed {
+  int extra = -1;
+  bool follows = false;
+  bool operator()(int k, int i) const { return (i == 1 && k % 3 == 0) || (i == 0 && k == extra); }
+  double step(int k, int i) const { return 0.01 * (k + 1) * (i == 0 ? -1.0 : 1.0); }
+  bool follows_previous(int k, int i) const { return follows && i == 1 && k % 6 == 0 && k > 0; }
+};
+
+}  // namespace
+
+TEST_CASE("a recursion from a changed stage down gives every stage what a full one gives") {
+  using Stage = hlmpc::detail::RiccatiStage<Car>;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), positive(0.5, 2.0);
+  std::vector<Stage> stages(51);
+  for (Stage& s : stages) {
+    s.a = hlmpc::StateJacobian<Car>::Identity() +
+          0.05 * hlmpc::StateJacobian<Car>::NullaryExpr([&] { return unit(rng); });
+    s.b = 0.1 * hlmpc::InputJacobian<Car>::NullaryExpr([&] { return unit(rng); });
+    s.qx = Stage::Xv::NullaryExpr([&] { return unit(rng); });
+    s.hx = Stage::Xv::NullaryExpr([&] { return positive(rng); });
+    s.qu = Stage::Uv::NullaryExpr([&] { return unit(rng); });
+    s.qv = Stage::Uv::NullaryExpr([&] { return unit(rng); });
+    // The rate term's Hessian in (u_{k-1}, u_k) is [R, -R; -R, R]: huu holds R and more.
+    s.hvv = Stage::Uv::NullaryExpr([&] { return positive(rng); });
+    s.huu = s.hvv + Stage::Uv::NullaryExpr([&] { return positive(rng); });
+  }
+  for (const bool follows : {false, true}) {
+    CAPTURE(follows);
+    SomeFixed fixed{-1, follows};
+    REQUIRE(hlmpc::detail::riccati<false>(stages, true, false, 0.0, fixed));
+    for (const int changed : {0, 17, 49, 50}) {
+      CAPTURE(changed);
+      std::vector<Stage> partial = stages;
+      // A bound met at the changed stage, and its road term.
+      SomeFixed moved{changed, follows};
+      partial[changed].qx(1) += 3.0;
+      partial[changed].hx(1) += 10.0;
+      std::vector<Stage> full = partial;
+      REQUIRE(hlmpc::detail::riccati<false>(full, true, false, 0.0, moved));
+      REQUIRE(hlmpc::detail::riccati<false>(partial, true, false, 0.0, moved, changed));
+      for (int k = 0; k <= 50; ++k) {
+        CAPTURE(k);
+        CHECK(partial[k].p_mat == full[k].p_mat);
+        CHECK(partial[k].p_vec == full[k].p_vec);
+        CHECK(partial[k].gain == full[k].gain);
+        CHECK(partial[k].feedforward == full[k].feedforward);
+        CHECK(partial[k].quu == full[k].quu);
+      }
+      // And not a check that cannot fail: stopping above the changed stage misses the change.
+      if (changed > 0) {
+        std::vector<Stage> stale = stages;
+        stale[changed].qx(1) += 3.0;
+        stale[changed].hx(1) += 10.0;
+        REQUIRE(hlmpc::detail::riccati<false>(stale, true, false, 0.0, moved, changed - 1));
+        CHECK(stale[0].feedforward != full[0].feedforward);
+      }
+    }
   }
 }

@@ -21,6 +21,17 @@ enum class Bound : signed char { free, lower, upper };
 // crossed and paid for (multiplier rho).
 enum class Road : signed char { inside, at_upper, above, at_lower, below };
 
+// What a QP's Riccati recursion reads of a stage that the active-set method changes between its
+// recursions (the linearisation stays): the QP's gradients and Hessian diagonals with the road
+// and rate terms, and the fixed rows.
+template <VehicleModel M>
+struct RecursionInputs {
+  Eigen::Matrix<double, M::nx, 1> qx, hx;
+  Eigen::Matrix<double, M::nu, 1> qu, qv, huu, hvv, step;
+  std::array<bool, M::nu> fixed{}, follows{};
+  bool operator==(const RecursionInputs&) const = default;
+};
+
 // A stage of the active-set solver: its iterate, active set, cost terms, QP step and trial point.
 template <VehicleModel M>
 struct ActiveSetStage : RiccatiStage<M> {
@@ -59,6 +70,8 @@ struct ActiveSetStage : RiccatiStage<M> {
   Uv u_trial = Uv::Zero();
   // Diagonal of the tracking weight at this stage, for the current instance.
   Xv tracking_weight = Xv::Zero();
+  // What the QP's last recursion read of this stage.
+  RecursionInputs<M> recursion_inputs{};
 };
 
 // Scales of the current SQP iterate, which the QP's tolerances and road stiffness are relative to.
@@ -329,9 +342,28 @@ class ActiveSetQp {
 
     // Riccati recursion of the QP with the active input bounds fixed at their bounds; the policy
     // du_k = K_k dz_k + k_k has zero feedback in the fixed inputs. Returns false when a reduced
-    // input Hessian is not positive definite.
-    bool riccati(double regularisation) {
-      return detail::riccati<false>(stages, true, scales.exact, regularisation, ActiveBounds{this});
+    // input Hessian is not positive definite. After the QP's first recursion, only the stages
+    // from the last one whose inputs changed down to stage 0 are recomputed: an active-set change
+    // is one stage's, and a backward recursion's later stages do not depend on it, so they would
+    // come out the same to the bit (the rate-limited MPC's blocking bounds are mostly early).
+    bool riccati(double regularisation, bool first) {
+      const int n = mpc.horizon;
+      const ActiveBounds fixed{this};
+      int from = first ? n : -1;
+      for (int k = n; k >= 0; --k) {
+        Stage& s = stages[k];
+        RecursionInputs<M> in{s.qx, s.hx, s.qu, s.qv, s.huu, s.hvv, Uv::Zero(), {}, {}};
+        for (int i = 0; k < n && i < nu; ++i) {
+          in.fixed[i] = fixed(k, i);
+          if (!in.fixed[i]) continue;
+          in.step(i) = fixed.step(k, i);
+          in.follows[i] = fixed.follows_previous(k, i);
+        }
+        if (from < k && !(in == s.recursion_inputs)) from = k;
+        s.recursion_inputs = in;
+      }
+      if (from < 0) from = 0;  // nothing changed: stage 0 again, for the policy's first step
+      return detail::riccati<false>(stages, true, scales.exact, regularisation, fixed, from);
     }
 
     // Forward pass of the QP: the step, and the input gradient of the QP's Lagrangian (minus the
@@ -482,7 +514,7 @@ class ActiveSetQp {
         road_terms();
         if (rates) rate_terms();
         ++recursions;
-        if (!riccati(regularisation)) return false;
+        if (!riccati(regularisation, q == 0)) return false;
         forward();
         // Longest step along (du - du_qp, dx - dx_qp) before a free input meets a bound or a free
         // road stage meets a road bound.

@@ -4,6 +4,8 @@
 /// inputs fixed (the active-set solver's active bounds) and, for lifted iterates, defects.
 #pragma once
 
+#include <algorithm>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
@@ -67,10 +69,13 @@ struct NoFixedInputs {
 /// function's Hessian propagated; without, only the gradients are (a second right-hand side on
 /// the same factorisation, as for a predictor-corrector). `exact` adds the dynamics' curvature;
 /// `regularisation` is added to the input and state Hessians. `with_defects` propagates the
-/// defects c (lifted iterates; a rollout has none). Returns false when a reduced Q_uu is not
-/// positive definite.
+/// defects c (lifted iterates; a rollout has none). `from` is the last stage to recompute: the
+/// stages after it keep what the previous recursion left in them, which is what they would get
+/// again where their data has not changed since (-1 or the horizon: every stage). Returns false
+/// when a reduced Q_uu is not positive definite.
 template <bool with_defects, class Stages, class Fixed>
-bool riccati(Stages& stages, bool factor, bool exact, double regularisation, const Fixed& fixed) {
+bool riccati(Stages& stages, bool factor, bool exact, double regularisation, const Fixed& fixed,
+             int from = -1) {
   using Stage = typename Stages::value_type;
   constexpr int nx = Stage::nx, nu = Stage::nu;
   using Zv = typename Stage::Zv;
@@ -78,7 +83,8 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
   using Um = typename Stage::Um;
   using Uz = typename Stage::Uz;
   const int n = static_cast<int>(stages.size()) - 1;
-  {
+  if (from < 0 || from > n) from = n;
+  if (from == n) {
     Stage& t = stages[n];
     if (factor) {
       t.p_mat.setZero();
@@ -87,7 +93,7 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
     t.p_vec.setZero();
     t.p_vec.template head<nx>() = t.qx;
   }
-  for (int k = n - 1; k >= 0; --k) {
+  for (int k = std::min(from, n - 1); k >= 0; --k) {
     Stage& s = stages[k];
     const Stage& t = stages[k + 1];
     const auto pxx = t.p_mat.template topLeftCorner<nx, nx>();
