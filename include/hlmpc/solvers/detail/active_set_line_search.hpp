@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "hlmpc/mpc/problem.hpp"
-#include "hlmpc/solvers/detail/active_set_qp.hpp"
+#include "hlmpc/solvers/detail/active_set_stage.hpp"
 #include "hlmpc/solvers/detail/line_search.hpp"
 #include "hlmpc/solvers/detail/stage_terms.hpp"
 
