@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time on a
 # copy of its committed corpus (fuzz/corpus/<target>/). Fails on any crash, sanitizer report or
-# leak. The targets run side by side. Usage: scripts/run-fuzzers.sh [SECONDS_PER_TARGET]
-# (default 60)
+# leak. The targets run side by side. Usage: scripts/run-fuzzers.sh [SECONDS_PER_TARGET|--build-only]
+# (default 60; --build-only builds the targets and runs nothing)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
+[[ $seconds == --build-only || $seconds =~ ^[1-9][0-9]*$ ]] ||
+  { echo "run-fuzzers.sh: '$seconds' is neither a number of seconds nor --build-only" >&2; exit 2; }
 cmake --preset fuzz > /dev/null
 cmake --build build-fuzz -j "${HLMPC_JOBS:-$(nproc)}"
+[[ $seconds != --build-only ]] || { echo "fuzzers: built"; exit 0; }
 # The targets run at once (one core each), each into its own log, printed when both are done.
 targets=(json_instance policy_file)
 pids=()

@@ -12,10 +12,20 @@
 #              evaluation, the decision environment's equality with run_episode) and without the
 #              threaded tests (hlmpc_parallel_tests, not built), in shards, and tsan on the
 #              determinism tests (five cases)
-# Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci]   (default all)
+# Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci] [--build-only]   (default all)
+#   --build-only  configures and builds what the runs need, and runs nothing (.ci/run builds early)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what=${1:-all}
+case "${2:-}" in
+  "") build_only=0 ;;
+  --build-only) build_only=1 ;;
+  *) echo "run-sanitizers.sh: unknown option '$2' (use --build-only or nothing)" >&2; exit 2 ;;
+esac
+case $what in
+  asan|asan-full|tsan|all|ci) ;;
+  *) echo "run-sanitizers.sh: unknown run '$what' (use asan, asan-full, tsan, all or ci)" >&2; exit 2 ;;
+esac
 jobs=${HLMPC_JOBS:-$(nproc)}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
 export TSAN_OPTIONS=halt_on_error=1
@@ -70,13 +80,15 @@ if [[ $what == asan || $what == all || $what == ci ]]; then
     targets+=(hlmpc_sumo_tests)
   fi
   cmake --build build-asan -j "$jobs" --target "${targets[@]}"
-  if [[ $what == ci ]]; then
+  if (( build_only )); then
+    :
+  elif [[ $what == ci ]]; then
     run_sharded build-asan/bin/hlmpc_tests -tce="$slow"
   else
     build-asan/bin/hlmpc_tests
     build-asan/bin/hlmpc_parallel_tests
   fi
-  if (( sumo )); then
+  if (( sumo && ! build_only )); then
     ASAN_OPTIONS=$ASAN_OPTIONS LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan-sumo.supp \
       build-asan/bin/hlmpc_sumo_tests
   fi
@@ -85,16 +97,22 @@ if [[ $what == asan-full ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs"
   # (The allocation-counting test, which replaces operator new, is not built here.)
-  ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  (( build_only )) || ctest --test-dir build-asan --output-on-failure -j "$jobs"
 fi
 if [[ $what == tsan || $what == all || $what == ci ]]; then
   cmake --preset tsan > /dev/null
   cmake --build build-tsan -j "$jobs" --target hlmpc_parallel_tests
-  if [[ $what == ci ]]; then
+  if (( build_only )); then
+    :
+  elif [[ $what == ci ]]; then
     run_sharded build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*,re-deciding training*'
   else
     build-tsan/bin/hlmpc_parallel_tests \
       -tc='evaluation: same seed*,training is deterministic*,re-deciding training*,curricula*,training with the hlmpc preset*'
   fi
 fi
-echo "sanitizers ($what): ok"
+if (( build_only )); then
+  echo "sanitizers ($what): built"
+else
+  echo "sanitizers ($what): ok"
+fi
