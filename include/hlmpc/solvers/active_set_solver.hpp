@@ -3,13 +3,8 @@
 /// method on a Riccati recursion, O(N) per active-set iteration.
 #pragma once
 
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <algorithm>
-#include <array>
 #include <chrono>
-#include <cmath>
-#include <exception>
 #include <string>
 #include <vector>
 
@@ -20,6 +15,7 @@
 #include "hlmpc/solvers/active_set_solver_settings.hpp"
 #include "hlmpc/solvers/detail/active_set_line_search.hpp"
 #include "hlmpc/solvers/detail/active_set_qp.hpp"
+#include "hlmpc/solvers/detail/active_set_residual.hpp"
 #include "hlmpc/solvers/detail/solve_frame.hpp"
 #include "hlmpc/solvers/detail/stage_terms.hpp"
 #include "hlmpc/solvers/structured_solver.hpp"
@@ -103,7 +99,6 @@ class ActiveSetSolver {
   using Uv = typename Stage::Uv;
   using Bound = detail::Bound;
   using Road = detail::Road;
-  using Qp = detail::ActiveSetQp<M>;
 
   const MpcSettings<M>& ms() const { return problem_.settings(); }
   const MpcInstance<M>& in() const { return *record_.instance; }
@@ -341,76 +336,12 @@ class ActiveSetSolver {
     }
   }
 
-  // Signed road multiplier of a stage at the current iterate: rho where a bound is crossed, the
-  // QP's estimate where the iterate sits on a bound the QP holds, zero inside.
-  double road_multiplier(const Stage& s) const {
-    constexpr double band = 1e-8;  // [m]
-    const double rho = ms().road_penalty;
-    const double above = s.x(iy) - ms().lateral_max, below = ms().lateral_min - s.x(iy);
-    if (above > band) return rho;
-    if (below > band) return -rho;
-    if (above >= -band) {
-      return s.road == Road::above      ? rho
-             : s.road == Road::at_upper ? std::clamp(s.eta, 0.0, rho)
-                                        : 0.0;
-    }
-    if (below >= -band) {
-      return s.road == Road::below      ? -rho
-             : s.road == Road::at_lower ? -std::clamp(s.eta, 0.0, rho)
-                                        : 0.0;
-    }
-    return 0.0;
-  }
-
-  // First-order residual of the iterate, scaled as the structured solver's (docs/mpc.md): the
-  // projected input gradient of the reduced problem, from one adjoint recursion that also leaves
-  // the costates for the exact Hessian.
+  // The first-order residual of the iterate (detail/active_set_residual.hpp), which leaves the
+  // costates for the exact Hessian.
   double kkt_residual() {
-    const int n = horizon();
-    double stationarity = 0, multipliers = 0;
-    int count = 0;
-    Xv lam_x = stages_[n].gx_cost;
-    lam_x(iy) += road_multiplier(stages_[n]);
-    Uv lam_v = Uv::Zero();
-    const bool rates = ms().has_input_rate_bounds();
-    for (int k = n - 1; k >= 0; --k) {
-      Stage& s = stages_[k];
-      s.costate = lam_x;
-      Uv g = s.gu_cost + s.b.transpose() * lam_x + lam_v;
-      if (rates) {
-        // The rate bound of stage k acts on u_k (+) and that of stage k + 1 on u_k (-).
-        for (int i = 0; i < nu; ++i) {
-          const double own = Qp::rate_multiplier(ms(), in().u_prev, stages_, k, i);
-          const double next =
-              k + 1 < n ? Qp::rate_multiplier(ms(), in().u_prev, stages_, k + 1, i) : 0.0;
-          g(i) += own - next;
-          multipliers += std::abs(own);
-        }
-      }
-      for (int i = 0; i < nu; ++i) {
-        // A ramp at a rate bound ends on an input bound only to round-off.
-        const double on_bound = rates ? 1e-10 * (ms().input_upper(i) - ms().input_lower(i)) : 0.0;
-        if (s.u(i) <= ms().input_lower(i) + on_bound) {
-          stationarity = std::max(stationarity, -g(i));
-          multipliers += std::abs(g(i));
-        } else if (s.u(i) >= ms().input_upper(i) - on_bound) {
-          stationarity = std::max(stationarity, g(i));
-          multipliers += std::abs(g(i));
-        } else {
-          stationarity = std::max(stationarity, std::abs(g(i)));
-        }
-      }
-      multipliers += lam_x.cwiseAbs().sum() + std::abs(road_multiplier(stages_[k + 1]));
-      count += 2 * nu + nx + 4;
-      if (k > 0) {
-        Xv gx = s.gx_cost;
-        gx(iy) += road_multiplier(s);
-        lam_x = gx + s.a.transpose() * lam_x;
-        lam_v = s.gv_cost;
-      }
-    }
-    kkt_scale_ = std::max(100.0, multipliers / std::max(count, 1)) / 100.0;
-    return stationarity / kkt_scale_;
+    const detail::ActiveSetResidual r = detail::active_set_residual(ms(), in().u_prev, stages_);
+    kkt_scale_ = r.scale;
+    return r.residual;
   }
 
   // Curvature of the dynamics weighted by the costates (as the structured solver's exact
