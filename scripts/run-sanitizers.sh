@@ -12,19 +12,16 @@
 #              evaluation, the decision environment's equality with run_episode) and without the
 #              threaded tests (hlmpc_parallel_tests, not built), in shards, and tsan on the
 #              determinism tests (five cases)
-# Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci] [--build-only]   (default all)
-#   --build-only  configures and builds what the runs need, and runs nothing (.ci/run builds early)
+#   ci-asan    the first half of ci (its asan part), ci-tsan the second: .ci/run runs them side by
+#              side
+# Usage: scripts/run-sanitizers.sh [asan|asan-full|tsan|all|ci|ci-asan|ci-tsan]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what=${1:-all}
-case "${2:-}" in
-  "") build_only=0 ;;
-  --build-only) build_only=1 ;;
-  *) echo "run-sanitizers.sh: unknown option '$2' (use --build-only or nothing)" >&2; exit 2 ;;
-esac
 case $what in
-  asan|asan-full|tsan|all|ci) ;;
-  *) echo "run-sanitizers.sh: unknown run '$what' (use asan, asan-full, tsan, all or ci)" >&2; exit 2 ;;
+  asan|asan-full|tsan|all|ci|ci-asan|ci-tsan) ;;
+  *) echo "run-sanitizers.sh: unknown run '$what' (use asan, asan-full, tsan, all, ci, ci-asan or ci-tsan)" >&2
+     exit 2 ;;
 esac
 jobs=${HLMPC_JOBS:-$(nproc)}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1
@@ -69,26 +66,24 @@ run_sharded() {
     return 1
   fi
 }
-if [[ $what == asan || $what == all || $what == ci ]]; then
+if [[ $what == asan || $what == all || $what == ci || $what == ci-asan ]]; then
   cmake --preset asan > /dev/null
   # Built together, so that the SUMO tests' one file compiles beside the unit tests' batches.
   targets=(hlmpc_tests)
-  [[ $what == ci ]] || targets+=(hlmpc_parallel_tests)
+  [[ $what == ci* ]] || targets+=(hlmpc_parallel_tests)
   sumo=0
   if cmake --build build-asan --target help | grep hlmpc_sumo_tests > /dev/null; then
     sumo=1
     targets+=(hlmpc_sumo_tests)
   fi
   cmake --build build-asan -j "$jobs" --target "${targets[@]}"
-  if (( build_only )); then
-    :
-  elif [[ $what == ci ]]; then
+  if [[ $what == ci* ]]; then
     run_sharded build-asan/bin/hlmpc_tests -tce="$slow"
   else
     build-asan/bin/hlmpc_tests
     build-asan/bin/hlmpc_parallel_tests
   fi
-  if (( sumo && ! build_only )); then
+  if (( sumo )); then
     ASAN_OPTIONS=$ASAN_OPTIONS LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan-sumo.supp \
       build-asan/bin/hlmpc_sumo_tests
   fi
@@ -97,22 +92,16 @@ if [[ $what == asan-full ]]; then
   cmake --preset asan > /dev/null
   cmake --build build-asan -j "$jobs"
   # (The allocation-counting test, which replaces operator new, is not built here.)
-  (( build_only )) || ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  ctest --test-dir build-asan --output-on-failure -j "$jobs"
 fi
-if [[ $what == tsan || $what == all || $what == ci ]]; then
+if [[ $what == tsan || $what == all || $what == ci || $what == ci-tsan ]]; then
   cmake --preset tsan > /dev/null
   cmake --build build-tsan -j "$jobs" --target hlmpc_parallel_tests
-  if (( build_only )); then
-    :
-  elif [[ $what == ci ]]; then
+  if [[ $what == ci* ]]; then
     run_sharded build-tsan/bin/hlmpc_parallel_tests -tc='evaluation: same seed*,training is deterministic*,re-deciding training*'
   else
     build-tsan/bin/hlmpc_parallel_tests \
       -tc='evaluation: same seed*,training is deterministic*,re-deciding training*,curricula*,training with the hlmpc preset*'
   fi
 fi
-if (( build_only )); then
-  echo "sanitizers ($what): built"
-else
-  echo "sanitizers ($what): ok"
-fi
+echo "sanitizers ($what): ok"
