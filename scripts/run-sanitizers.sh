@@ -68,13 +68,13 @@ run_sharded() {
 }
 if [[ $what == asan || $what == all || $what == ci || $what == ci-asan ]]; then
   cmake --preset asan > /dev/null
-  # Built together, so that the SUMO tests' one file compiles beside the unit tests' batches.
-  targets=(hlmpc_tests)
+  # One target (hlmpc_tests, and hlmpc_sumo_tests where SUMO is installed), so that the SUMO
+  # tests' one file compiles beside the unit tests' batches.
+  targets=(hlmpc_sanitizer_tests)
   [[ $what == ci* ]] || targets+=(hlmpc_parallel_tests)
   sumo=0
   if cmake --build build-asan --target help | grep hlmpc_sumo_tests > /dev/null; then
     sumo=1
-    targets+=(hlmpc_sumo_tests)
   fi
   cmake --build build-asan -j "$jobs" --target "${targets[@]}"
   if [[ $what == ci* ]]; then

@@ -343,6 +343,15 @@ if(HLMPC_HAVE_SUMO)
   doctest_discover_tests(hlmpc_sumo_tests)
 endif()
 
+# What the sanitizer builds run (scripts/run-sanitizers.sh): the unit tests, and SUMO's where it
+# is installed, as one target, so that make builds them side by side (two targets named on its
+# command line are built one after the other).
+add_custom_target(hlmpc_sanitizer_tests)
+add_dependencies(hlmpc_sanitizer_tests hlmpc_tests)
+if(HLMPC_HAVE_SUMO)
+  add_dependencies(hlmpc_sanitizer_tests hlmpc_sumo_tests)
+endif()
+
 # A fresh build directory has no timings of earlier runs, so CTest would start the longest tests
 # in the order they are declared, several of them last, and leave a core idle at the end (563 s
 # against 521 s for the whole suite with -j2, measured on the same 2-core machine). Their
