@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include "hlmpc/hlmpc.hpp"
 #include "hlmpc/testing/check_model.hpp"
@@ -143,6 +144,39 @@ TEST_CASE("a Jacobian variable left out of the declaration is found") {
   const hlmpc::DynamicBicycle::InputVector u(0.5, 0.05);
   CHECK(hlmpc::testing::undeclared_jacobian_variable(model, x, u, 0.1) == 2);
 }
+
+TEST_CASE("dynamic bicycle: Jacobians at a heading just seen equal fresh ones, to the bit") {
+  const hlmpc::DynamicBicycle car;
+  const auto jacobians = [&](double heading, double vx) {
+    hlmpc::DynamicBicycle::StateVector x(1.0, 2.0, heading, vx, 0.2, 0.1);
+    std::pair<hlmpc::StateJacobian<hlmpc::DynamicBicycle>,
+              hlmpc::InputJacobian<hlmpc::DynamicBicycle>>
+        j;
+    car.jacobians(x, hlmpc::DynamicBicycle::InputVector(0.5, 0.05), 0.1, j.first, j.second);
+    return j;
+  };
+  const auto same_bits = [](const auto& p, const auto& q) {
+    for (int i = 0; i < p.first.size(); ++i) {
+      if (std::signbit(p.first(i)) != std::signbit(q.first(i)) || p.first(i) != q.first(i)) {
+        return false;
+      }
+    }
+    return p.second == q.second;
+  };
+  for (const double heading : {0.3, -2.9, 0.0, -0.0, 1e-300}) {
+    CAPTURE(heading);
+    jacobians(1.0, 10.0);  // another heading first: computed afresh
+    const auto fresh = jacobians(heading, 12.0);
+    jacobians(heading, 9.0);  // the same heading: kept
+    CHECK(same_bits(jacobians(heading, 12.0), fresh));
+    // +0 and -0 are equal, with sines of opposite signs: neither is taken for the other.
+    jacobians(1.0, 10.0);
+    const auto fresh_opposite = jacobians(-heading, 12.0);
+    jacobians(1.0, 10.0);
+    jacobians(heading, 12.0);  // kept, then asked for at the opposite zero
+    CHECK(same_bits(jacobians(-heading, 12.0), fresh_opposite));
+  }
+}  // (Kept per thread: the TSan run of the threaded evaluation and training would see a race.)
 
 TEST_CASE("dynamic bicycle: the discrete step keeps the v_y memory term") {
   const hlmpc::DynamicBicycle car;

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -438,4 +440,31 @@ TEST_CASE("a recursion from a changed stage down gives every stage what a full o
       }
     }
   }
+}
+
+TEST_CASE("the recursion's pivot test and symmetrisation give what Eigen's expressions give") {
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  int indefinite = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Eigen::Matrix2d m = Eigen::Matrix2d::NullaryExpr([&] { return unit(rng); });
+    m = (m * m.transpose()).eval();
+    m.diagonal().array() += 0.4 * unit(rng);                      // near singular, either side
+    if (trial % 100 == 0) m(1, 1) = m(1, 0) * m(1, 0) / m(0, 0);  // a zero pivot
+    if (trial % 250 == 1) m(trial % 500 == 1 ? 0 : 1, 0) = nan;
+    const bool eigen = Eigen::LLT<Eigen::Matrix2d>(m).info() == Eigen::Success;
+    CHECK(hlmpc::detail::cholesky_succeeds<2>(m) == eigen);
+    indefinite += !eigen;
+    const Eigen::Matrix<double, 1, 1> one = m.topLeftCorner<1, 1>();
+    CHECK(hlmpc::detail::cholesky_succeeds<1>(one) ==
+          (Eigen::LLT<Eigen::Matrix<double, 1, 1>>(one).info() == Eigen::Success));
+
+    Eigen::Matrix<double, 8, 8> p = Eigen::Matrix<double, 8, 8>::NullaryExpr(
+        [&] { return std::ldexp(unit(rng), static_cast<int>(40 * unit(rng))); });
+    const Eigen::Matrix<double, 8, 8> expected = 0.5 * (p + p.transpose());
+    hlmpc::detail::symmetrise(p);
+    CHECK((p.array() == expected.array()).all());  // to the bit
+  }
+  CHECK(indefinite > 200);  // both answers drawn often
 }

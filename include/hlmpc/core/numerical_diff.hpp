@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "hlmpc/core/concepts.hpp"
+#include "hlmpc/core/symmetrise.hpp"
 
 namespace hlmpc {
 
@@ -84,7 +85,8 @@ Eigen::Matrix<double, M::nx + M::nu, M::nx + M::nu> weighted_dynamics_curvature(
     h.col(j).template head<nx>() = (ap - a).transpose() * lambda / step;
     h.col(j).template tail<M::nu>() = (bp - b).transpose() * lambda / step;
   }
-  return 0.5 * (h + h.transpose());
+  detail::symmetrise(h);
+  return h;
 }
 
 }  // namespace hlmpc

@@ -3,8 +3,11 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <string>
+#include <utility>
 
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/core/types.hpp"
@@ -119,7 +122,7 @@ class DynamicBicycle {
       return;
     }
     const double phi = x(2), vx = x(3), vy = x(4), omega = x(5), delta = u(1);
-    const double c = std::cos(phi), s = std::sin(phi);
+    const auto [c, s] = heading_cos_sin(phi);
     const double m = p_.mass, iz = p_.yaw_inertia, kf = p_.kf, kr = p_.kr, lf = p_.lf;
     const double lk = p_.lf * kf - p_.lr * kr;
     const double lq = p_.lf * p_.lf * kf + p_.lr * p_.lr * kr;
@@ -210,6 +213,20 @@ class DynamicBicycle {
   }
 
  private:
+  // The exact Hessian's finite differences (weighted_dynamics_curvature) ask for the Jacobians at
+  // one heading four times in a row (v_x, v_y, omega and delta perturbed): the last heading's
+  // cosine and sine are kept, per thread, and reused for the same heading to the bit.
+  static std::pair<double, double> heading_cos_sin(double phi) {
+    thread_local std::uint64_t last = std::bit_cast<std::uint64_t>(0.0);
+    thread_local std::pair<double, double> cos_sin{1.0, 0.0};
+    const auto bits = std::bit_cast<std::uint64_t>(phi);
+    if (bits != last) {
+      cos_sin = {std::cos(phi), std::sin(phi)};
+      last = bits;
+    }
+    return cos_sin;
+  }
+
   template <class T>
   Eigen::Matrix<T, nx, 1> rk4_step(Eigen::Matrix<T, nx, 1> x, const Eigen::Matrix<T, nu, 1>& u,
                                    double dt) const {

@@ -5,12 +5,14 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
 
 #include "hlmpc/core/concepts.hpp"
+#include "hlmpc/core/symmetrise.hpp"
 
 namespace hlmpc::detail {
 
@@ -62,6 +64,22 @@ struct NoFixedInputs {
   constexpr double step(int, int) const { return 0.0; }
   constexpr bool follows_previous(int, int) const { return false; }
 };
+
+/// Whether Eigen's LLT of the symmetric `m` (its lower triangle) succeeds: for one or two inputs,
+/// its pivots computed as it computes them (so with the same answer, also for NaN), without the
+/// factor and the norm it keeps.
+template <int nu>
+bool cholesky_succeeds(const Eigen::Matrix<double, nu, nu>& m) {
+  if constexpr (nu == 1) {
+    return !(m(0, 0) <= 0.0);
+  } else if constexpr (nu == 2) {
+    if (m(0, 0) <= 0.0) return false;
+    const double l10 = m(1, 0) / std::sqrt(m(0, 0));
+    return !(m(1, 1) - l10 * l10 <= 0.0);
+  } else {
+    return Eigen::LLT<Eigen::Matrix<double, nu, nu>>(m).info() == Eigen::Success;
+  }
+}
 
 /// The backward recursion over `stages` (0..N). With `factor`, Q_uu is formed, the fixed inputs
 /// eliminated (their rows become du_i = fixed.step(k, i), with zero feedback, or with feedback on
@@ -137,7 +155,7 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
           if (fixed.follows_previous(k, i)) rz(i, nx + i) = -1.0;
         }
       }
-      if (Eigen::LLT<Um>(reduced).info() != Eigen::Success) return false;
+      if (!cholesky_succeeds<nu>(reduced)) return false;
       // The fixed-size inverse is closed-form for small nu, far cheaper than triangular solves.
       s.quu_inv = reduced.inverse();
       s.gain.noalias() = -s.quu_inv * rz;
@@ -159,7 +177,7 @@ bool riccati(Stages& stages, bool factor, bool exact, double regularisation, con
             if (fixed(k, i) && fixed.follows_previous(k, i)) p.row(nx + i) += stationarity.row(i);
           }
         }
-        p = 0.5 * (p + p.transpose()).eval();  // symmetric to round-off
+        symmetrise(p);  // symmetric to round-off
       }
     }
     s.qu_total = s.qu + s.b.transpose() * y.template head<nx>() + y.template tail<nu>();
