@@ -14,6 +14,9 @@ option(HLMPC_BUILD_PYTHON "Build the Python module where pybind11 is found" ${HL
 option(HLMPC_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(HLMPC_WITH_IPOPT "Build the IPOPT solver back end where IPOPT is found" ON)
 option(HLMPC_WITH_SUMO "Build the SUMO co-simulation where SUMO is found" ON)
+# The programs library and the unit tests each as one translation unit (docs/architecture.md):
+# a clean build costs much less; an edit recompiles the whole unit.
+option(HLMPC_UNITY_BUILD "Compile the programs library and the unit tests as one translation unit each" ON)
 
 if(HLMPC_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -32,17 +32,18 @@ find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(hlmpc_tests PRIVATE hlmpc_solvers doctest::doctest nlohmann_json::nlohmann_json
                                           hlmpc_warnings)
 target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# Every test file parses the same headers: parsed once, into a precompiled header.
-target_precompile_headers(hlmpc_tests PRIVATE <doctest/doctest.h> <nlohmann/json.hpp>
-                          "${PROJECT_SOURCE_DIR}/include/hlmpc/hlmpc.hpp"
-                          "${PROJECT_SOURCE_DIR}/src/programs/solvers.hpp")
-# Unity batches: the test files instantiate many of the same templates (closed loop, trainer,
-# evaluation), so compiling them in two batches instead of eleven files costs a third less CPU
-# (116 s against 172 s, measured on this 2-core machine). While writing tests, configure with
-# -DHLMPC_UNITY_TESTS=OFF to recompile only the edited file.
-option(HLMPC_UNITY_TESTS "Compile the unit-test files in unity batches" ON)
-if(HLMPC_UNITY_TESTS)
-  set_target_properties(hlmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+# One translation unit: the test files instantiate the same templates (the solvers' Eigen
+# expressions for each model's sizes, the closed loop, the trainer, the evaluation), and the
+# first instantiation is what costs. All eleven files together compile in 123 s of CPU, against
+# 162 s in two batches of six and 235 s as eleven files (measured on this 2-core machine). While
+# writing tests, configure with -DHLMPC_UNITY_BUILD=OFF to recompile only the edited file; the
+# files then share a precompiled header instead.
+if(HLMPC_UNITY_BUILD)
+  set_target_properties(hlmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+else()
+  target_precompile_headers(hlmpc_tests PRIVATE <doctest/doctest.h> <nlohmann/json.hpp>
+                            "${PROJECT_SOURCE_DIR}/include/hlmpc/hlmpc.hpp"
+                            "${PROJECT_SOURCE_DIR}/src/programs/solvers.hpp")
 endif()
 doctest_discover_tests(hlmpc_tests)
 

@@ -24,9 +24,17 @@ add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_lin
                            policies.cpp)
 target_link_libraries(hlmpc_programs PUBLIC hlmpc_solvers nlohmann_json::nlohmann_json
                                      PRIVATE CLI11::CLI11 hlmpc_warnings)
-# Its files parse the same headers: parsed once, into a precompiled header.
-target_precompile_headers(hlmpc_programs PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/options.hpp"
-                          "${PROJECT_SOURCE_DIR}/include/hlmpc/closed_loop/evaluation.hpp")
+# One translation unit (HLMPC_UNITY_BUILD): its files instantiate the same closed loop for the
+# same car, and only the first instantiation costs much. The ten files compile in about 30 s of
+# CPU together, against 94 s one by one with a shared precompiled header (measured on this
+# 2-core machine); the pair files stay apart in the source, and in a build with
+# -DHLMPC_UNITY_BUILD=OFF, where they compile in parallel and share a precompiled header.
+if(HLMPC_UNITY_BUILD)
+  set_target_properties(hlmpc_programs PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+else()
+  target_precompile_headers(hlmpc_programs PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/options.hpp"
+                            "${PROJECT_SOURCE_DIR}/include/hlmpc/closed_loop/evaluation.hpp")
+endif()
 # The SUMO pairs: SUMO's headers and HLMPC_HAVE_SUMO for the library's own files only (the
 # Python module links libsumocpp through them but compiles no SUMO code).
 if(HLMPC_HAVE_SUMO)
