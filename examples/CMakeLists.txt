@@ -9,35 +9,12 @@ add_executable(hlmpc-closed-loop closed_loop.cpp)
 target_link_libraries(hlmpc-closed-loop PRIVATE hlmpc_solvers hlmpc_warnings)
 add_executable(hlmpc-custom-model custom_model.cpp)
 target_link_libraries(hlmpc-custom-model PRIVATE hlmpc::hlmpc hlmpc_warnings)
-# The closed-loop programs: command line (programs::CommandLine) and JSON output.
+# The closed-loop programs: each a main function around its entry point in the programs library
+# (hlmpc_program_mains, src/programs/<program>_main.cpp), compiled there once, together.
 foreach(program eval episode train stress search policy)
   add_executable(hlmpc-${program} ${program}.cpp)
-  target_link_libraries(hlmpc-${program} PRIVATE hlmpc_programs nlohmann_json::nlohmann_json
-                                                 hlmpc_warnings)
-  if(HLMPC_HAVE_SUMO)
-    target_link_libraries(hlmpc-${program} PRIVATE hlmpc_sumo)
-  endif()
+  target_link_libraries(hlmpc-${program} PRIVATE hlmpc_program_mains hlmpc_warnings)
 endforeach()
-
-# MPI (optional, Debian's libopenmpi-dev): hlmpc-eval and hlmpc-train spread their episodes over
-# the ranks of mpirun or srun (hlmpc/distributed/, docs/distributed.md).
-option(HLMPC_WITH_MPI "Build hlmpc-eval and hlmpc-train with MPI where it is found" ON)
-set(HLMPC_HAVE_MPI OFF)
-if(HLMPC_WITH_MPI)
-  find_package(MPI COMPONENTS CXX QUIET)
-  if(MPI_CXX_FOUND)
-    set(HLMPC_HAVE_MPI ON)
-    foreach(program eval train)
-      target_link_libraries(hlmpc-${program} PRIVATE MPI::MPI_CXX)
-      target_compile_definitions(hlmpc-${program} PRIVATE HLMPC_HAVE_MPI=1)
-    endforeach()
-  endif()
-endif()
-message(STATUS "hlmpc: MPI for hlmpc-eval and hlmpc-train ${HLMPC_HAVE_MPI}")
-set(HLMPC_HAVE_MPI ${HLMPC_HAVE_MPI} PARENT_SCOPE)
-if(HLMPC_HAVE_MPI)
-  set(HLMPC_MPIEXEC ${MPIEXEC_EXECUTABLE} PARENT_SCOPE)
-endif()
 
 # The data the programs find beside their bin/ directory (src/programs/files.hpp): the
 # shipped policies and the plotting scripts, copied into the build tree and installed alike.

@@ -53,3 +53,37 @@ endif()
 # All three are linked into the Python module, a shared object.
 set_target_properties(hlmpc_solvers hlmpc_programs hlmpc_programs_solve PROPERTIES
                       POSITION_INDEPENDENT_CODE ON)
+
+# hlmpc_program_mains, for the programs of examples/ only: their entry points
+# (<program>_main.cpp, declared in mains.hpp), one translation unit (HLMPC_UNITY_BUILD). The six
+# programs instantiate the same closed loop, trainer and search: together they compile in about
+# 35 s of CPU, against 115 s as six programs (measured on this 2-core machine).
+if(HLMPC_BUILD_EXAMPLES)
+  add_library(hlmpc_program_mains STATIC eval_main.cpp episode_main.cpp train_main.cpp
+                                         stress_main.cpp search_main.cpp policy_main.cpp)
+  target_link_libraries(hlmpc_program_mains PUBLIC hlmpc_programs PRIVATE hlmpc_warnings)
+  if(HLMPC_HAVE_SUMO)
+    target_link_libraries(hlmpc_program_mains PUBLIC hlmpc_sumo)
+  endif()
+  if(HLMPC_UNITY_BUILD)
+    set_target_properties(hlmpc_program_mains PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  endif()
+
+  # MPI (optional, Debian's libopenmpi-dev): hlmpc-eval and hlmpc-train spread their episodes over
+  # the ranks of mpirun or srun (hlmpc/distributed/, docs/distributed.md).
+  option(HLMPC_WITH_MPI "Build hlmpc-eval and hlmpc-train with MPI where it is found" ON)
+  set(HLMPC_HAVE_MPI OFF)
+  if(HLMPC_WITH_MPI)
+    find_package(MPI COMPONENTS CXX QUIET)
+    if(MPI_CXX_FOUND)
+      set(HLMPC_HAVE_MPI ON)
+      target_link_libraries(hlmpc_program_mains PUBLIC MPI::MPI_CXX)
+      target_compile_definitions(hlmpc_program_mains PRIVATE HLMPC_HAVE_MPI=1)
+    endif()
+  endif()
+  message(STATUS "hlmpc: MPI for hlmpc-eval and hlmpc-train ${HLMPC_HAVE_MPI}")
+  set(HLMPC_HAVE_MPI ${HLMPC_HAVE_MPI} PARENT_SCOPE)
+  if(HLMPC_HAVE_MPI)
+    set(HLMPC_MPIEXEC ${MPIEXEC_EXECUTABLE} PARENT_SCOPE)
+  endif()
+endif()
