@@ -13,11 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "hlmpc/closed_loop/controller.hpp"
-#include "hlmpc/closed_loop/decision_environment.hpp"
 #include "hlmpc/core/parallel.hpp"
 #include "hlmpc/learning/curriculum.hpp"
 #include "hlmpc/learning/presets.hpp"
+#include "programs/environments.hpp"
 #include "programs/evaluation.hpp"
 #include "programs/mpc_defaults.hpp"
 #include "programs/policies.hpp"
@@ -93,15 +92,9 @@ py::object solve(const py::object& instance, const std::optional<std::string>& s
   if (mpc != "paper" && mpc != "rate-limited") {
     throw py::value_error("mpc = \"" + mpc + "\": must be paper or rate-limited");
   }
-  const hlmpc::MpcSettings<Car> base = programs::instance_base_settings(mpc);
-  const bool many = doc.is_array();
-  const nlohmann::json items = many ? doc : nlohmann::json::array({doc});
   std::vector<hlmpc::io::JsonInstance<Car>> parsed;
   try {
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      const std::string where = many ? "instance " + std::to_string(i) + ": " : "";
-      parsed.push_back(hlmpc::io::read_instance<Car>(items[i], base, where));
-    }
+    parsed = programs::read_instances(doc, mpc);
   } catch (const nlohmann::json::exception& e) {
     throw py::value_error(std::string("bad input: ") + e.what());
   }
@@ -118,7 +111,7 @@ py::object solve(const py::object& instance, const std::optional<std::string>& s
     d["u"] = rows_of(r.u);
     out.append(d);
   }
-  return many ? py::object(out) : py::object(out[0]);
+  return doc.is_array() ? py::object(out) : py::object(out[0]);
 }
 
 // ---- evaluate ------------------------------------------------------------------------------
@@ -212,54 +205,11 @@ const char* outcome_name(hlmpc::Outcome o) {
 
 /// One closed-loop world for episodic RL: a scenario family, its curriculum, the MPC.
 class LaneChangeEnv {
-  struct Result {
-    hlmpc::Episode<Car> episode;
-    double r_dv = 0, r_lc = 0;
-  };
+  using Result = programs::FixedDecisionRollout;
 
-  template <class F>
-  decltype(auto) dispatch(F&& f) const {
-    if (options_.scenario == "reference") {
-      return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
-               hlmpc::ReferenceScenarioSettings::curriculum(options_.curriculum));
-    }
-    return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
-             hlmpc::LaneChangeSettings::curriculum(options_.curriculum));
-  }
-
+  // Throws std::invalid_argument (ValueError) for a bad z.
   Result run(const Eigen::VectorXd& z, std::uint64_t seed, bool record) const {
-    if (z.size() != decision_size()) {
-      throw std::invalid_argument("z has " + std::to_string(z.size()) + " entries, the " +
-                                  layout() + " layout needs " + std::to_string(decision_size()));
-    }
-    if (!z.allFinite()) throw std::invalid_argument("z has a non-finite entry");
-    return dispatch([&](auto* tag, const auto& settings) {
-      using Sc = std::remove_pointer_t<decltype(tag)>;
-      const hlmpc::MpcProblem<Car> problem(Car{},
-                                           programs::mpc_settings_for<Sc>(options_, settings));
-      Sc sc(settings, seed);
-      const hlmpc::Observation obs = hlmpc::observe(sc, sc.ego_start());
-      hlmpc::EpisodeOptions eo;
-      eo.record = record;
-      eo.moving_goal = programs::moving_goal_for(options_);
-      Result r;
-      r.episode = programs::with_solver(options_, problem, [&](auto& solver) {
-        hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
-        const auto tracking = layout_ == hlmpc::LayoutKind::se3
-                                  ? hlmpc::Se3Layout::tracking<Car>(z, problem.settings())
-                                  : hlmpc::AugmentedLayout::tracking<Car>(z, problem.settings());
-        return hlmpc::run_episode(sc, controller, tracking, eo);
-      });
-      const hlmpc::RewardContext::EpisodeSummary summary{
-          r.episode.outcome, r.episode.merged, r.episode.collision_speed_sq, r.episode.duration};
-      const Eigen::Vector2d bounds(problem.settings().lateral_min, problem.settings().lateral_max);
-      const hlmpc::RewardContext ctx{z, layout_, obs, bounds, &summary};
-      r.r_dv = hlmpc::decision_reward(ctx);
-      r.r_lc = options_.curriculum == 1
-                   ? std::nan("")
-                   : hlmpc::lane_change_reward(ctx, options_.curriculum == 2 ? 1.0 : 2.0);
-      return r;
-    });
+    return programs::roll_out_fixed_decision(options_, layout_, z, seed, record);
   }
 
  public:
@@ -275,11 +225,7 @@ class LaneChangeEnv {
 
   py::array_t<double> reset(std::uint64_t seed) {
     seed_ = seed;
-    const hlmpc::Observation o = dispatch([&](auto* tag, const auto& settings) {
-      using Sc = std::remove_pointer_t<decltype(tag)>;
-      Sc sc(settings, seed);
-      return hlmpc::observe(sc, sc.ego_start());
-    });
+    const hlmpc::Observation o = programs::initial_observation(options_, seed);
     return py::array_t<double>(o.size(), o.data());
   }
 
@@ -366,29 +312,6 @@ class LaneChangeEnv {
 
 // ---- DecisionEnv -------------------------------------------------------------------------------
 
-/// One DecisionEnvironment of any of the module's scenario and solver types.
-class AnyDecisionEnvironment {
- public:
-  virtual ~AnyDecisionEnvironment() = default;
-  virtual hlmpc::TimedObservation reset(std::uint64_t seed) = 0;
-  virtual hlmpc::DecisionStep step(const Eigen::VectorXd& z) = 0;
-  virtual int decisions() const = 0;
-};
-
-template <class Sc, class S>
-class DecisionEnvironmentOf final : public AnyDecisionEnvironment {
- public:
-  DecisionEnvironmentOf(const typename Sc::Settings& settings, const S& solver,
-                        const hlmpc::DecisionEnvironmentOptions& options)
-      : env_(settings, solver, options) {}
-  hlmpc::TimedObservation reset(std::uint64_t seed) override { return env_.reset(seed); }
-  hlmpc::DecisionStep step(const Eigen::VectorXd& z) override { return env_.step(z); }
-  int decisions() const override { return env_.episode().decisions; }
-
- private:
-  hlmpc::DecisionEnvironment<Sc, S> env_;
-};
-
 /// hlmpc::DecisionEnvironment for Python, in Gymnasium's conventions.
 class DecisionEnv {
  public:
@@ -407,24 +330,7 @@ class DecisionEnv {
     eo.collision_weight = curriculum == 3 ? 2.0 : 1.0;
     eo.episode.moving_goal = programs::moving_goal_for(options_);
     options_env_ = eo;
-    auto make = [&](auto* tag, const auto& settings) {
-      using Sc = std::remove_pointer_t<decltype(tag)>;
-      const hlmpc::MpcProblem<Car> problem(Car{},
-                                           programs::mpc_settings_for<Sc>(options_, settings));
-      programs::with_solver(options_, problem, [&](const auto& s) {
-        using S = std::decay_t<decltype(s)>;
-        env_ = std::make_unique<DecisionEnvironmentOf<Sc, S>>(settings, s, eo);
-        return 0;
-      });
-      return 0;
-    };
-    if (scenario == "reference") {
-      make(static_cast<hlmpc::ReferenceScenario*>(nullptr),
-           hlmpc::ReferenceScenarioSettings::curriculum(curriculum));
-    } else {
-      make(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
-           hlmpc::LaneChangeSettings::curriculum(curriculum));
-    }
+    env_ = programs::make_decision_environment(options_, eo);
   }
 
   py::tuple reset(std::uint64_t seed) {
@@ -470,7 +376,7 @@ class DecisionEnv {
 
   programs::CommonOptions options_;
   hlmpc::DecisionEnvironmentOptions options_env_;
-  std::unique_ptr<AnyDecisionEnvironment> env_;
+  std::unique_ptr<programs::AnyDecisionEnvironment> env_;
   bool started_ = false;
 };
 

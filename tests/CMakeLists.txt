@@ -15,10 +15,6 @@ set(HLMPC_TEST_SOURCES
   learning/redecision.test.cpp
 )
 
-# doctest's main(), compiled once for every test program.
-add_library(hlmpc_test_main OBJECT test_main.cpp)
-target_link_libraries(hlmpc_test_main PRIVATE doctest::doctest)
-
 # The tests that start threads. In sanitizer builds they are a program of their own,
 # hlmpc_parallel_tests (below), which ThreadSanitizer runs; CI's AddressSanitizer run leaves
 # them out (scripts/run-sanitizers.sh), so that its build of hlmpc_tests leaves them out too.
@@ -27,11 +23,15 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   list(APPEND HLMPC_TEST_SOURCES ${HLMPC_THREAD_TEST_SOURCES})
 endif()
 
-add_executable(hlmpc_tests $<TARGET_OBJECTS:hlmpc_test_main> ${HLMPC_TEST_SOURCES})
+# The unit tests' sources are an object library, first in this directory, so that a clean build
+# starts them as early as it can: with OPTIMIZE_DEPENDENCIES they do not wait for the libraries
+# they link (make otherwise builds a target only after those), and they are the longest job.
+add_library(hlmpc_tests_unit OBJECT ${HLMPC_TEST_SOURCES})
 find_package(nlohmann_json 3 REQUIRED)
-target_link_libraries(hlmpc_tests PRIVATE hlmpc_solvers doctest::doctest nlohmann_json::nlohmann_json
-                                          hlmpc_warnings)
-target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hlmpc_tests_unit PUBLIC hlmpc_solvers doctest::doctest nlohmann_json::nlohmann_json
+                                       PRIVATE hlmpc_warnings)
+target_include_directories(hlmpc_tests_unit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(hlmpc_tests_unit PROPERTIES OPTIMIZE_DEPENDENCIES ON)
 # One translation unit: the test files instantiate the same templates (the solvers' Eigen
 # expressions for each model's sizes, the closed loop, the trainer, the evaluation), and the
 # first instantiation is what costs. All eleven files together compile in 123 s of CPU, against
@@ -39,12 +39,18 @@ target_include_directories(hlmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # writing tests, configure with -DHLMPC_UNITY_BUILD=OFF to recompile only the edited file; the
 # files then share a precompiled header instead.
 if(HLMPC_UNITY_BUILD)
-  set_target_properties(hlmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  set_target_properties(hlmpc_tests_unit PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 else()
-  target_precompile_headers(hlmpc_tests PRIVATE <doctest/doctest.h> <nlohmann/json.hpp>
+  target_precompile_headers(hlmpc_tests_unit PRIVATE <doctest/doctest.h> <nlohmann/json.hpp>
                             "${PROJECT_SOURCE_DIR}/include/hlmpc/hlmpc.hpp"
                             "${PROJECT_SOURCE_DIR}/src/programs/solvers.hpp")
 endif()
+# doctest's main(), compiled once for every test program.
+add_library(hlmpc_test_main OBJECT test_main.cpp)
+target_link_libraries(hlmpc_test_main PRIVATE doctest::doctest)
+
+add_executable(hlmpc_tests $<TARGET_OBJECTS:hlmpc_test_main>)
+target_link_libraries(hlmpc_tests PRIVATE hlmpc_tests_unit)
 doctest_discover_tests(hlmpc_tests)
 
 # The example programs, run as tests.

@@ -11,7 +11,8 @@ target_link_libraries(hlmpc_solvers PUBLIC hlmpc::hlmpc PRIVATE hlmpc_warnings)
 
 # hlmpc_programs, for the programs and the Python module: the evaluation of hlmpc-eval and
 # hlmpc.evaluate, one translation unit per (scenario, solver) pair
-# (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp); the common command-line
+# (evaluation_<scenario>_<solver>.cpp, dispatched by evaluation.cpp); the closed-loop worlds of
+# hlmpc.LaneChangeEnv and hlmpc.DecisionEnv (environments.cpp); the common command-line
 # flags and the programs' command lines, the one file that compiles CLI11 (command_line.cpp); the
 # files around the work (files.cpp); the policy files, the one file that parses and writes them
 # (policies.cpp).
@@ -20,12 +21,12 @@ set(evaluation_pairs evaluation_paper_active_set.cpp evaluation_paper_structured
 if(HLMPC_HAVE_SUMO)
   list(APPEND evaluation_pairs evaluation_sumo_active_set.cpp evaluation_sumo_structured.cpp)
 endif()
-add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} command_line.cpp files.cpp
-                           policies.cpp)
+add_library(hlmpc_programs STATIC evaluation.cpp ${evaluation_pairs} environments.cpp
+                           command_line.cpp files.cpp policies.cpp)
 target_link_libraries(hlmpc_programs PUBLIC hlmpc_solvers nlohmann_json::nlohmann_json
                                      PRIVATE CLI11::CLI11 hlmpc_warnings)
 # One translation unit (HLMPC_UNITY_BUILD): its files instantiate the same closed loop for the
-# same car, and only the first instantiation costs much. The ten files compile in about 30 s of
+# same car, and only the first instantiation costs much. The files compile in about 30 s of
 # CPU together, against 94 s one by one with a shared precompiled header (measured on this
 # 2-core machine); the pair files stay apart in the source, and in a build with
 # -DHLMPC_UNITY_BUILD=OFF, where they compile in parallel and share a precompiled header.
@@ -42,10 +43,15 @@ if(HLMPC_HAVE_SUMO)
 endif()
 
 # hlmpc_programs_solve: hlmpc-solve's solver choice (solve.cpp), the only file of the programs
-# that sees NLopt's and IPOPT's solvers. Apart, because IPOPT's MUMPS brings a sequential MPI
-# stub library (libmpiseq) that must not meet the MPI of hlmpc-eval and hlmpc-train.
-add_library(hlmpc_programs_solve STATIC solve.cpp)
+# that sees NLopt's and IPOPT's solvers, and its entry point (solve_main.cpp). Apart, because
+# IPOPT's MUMPS brings a sequential MPI stub library (libmpiseq) that must not meet the MPI of
+# hlmpc-eval and hlmpc-train. One translation unit (HLMPC_UNITY_BUILD): both instantiate the
+# JSON instance's reading and writing.
+add_library(hlmpc_programs_solve STATIC solve.cpp solve_main.cpp)
 target_link_libraries(hlmpc_programs_solve PUBLIC hlmpc_programs PRIVATE hlmpc_warnings)
+if(HLMPC_UNITY_BUILD)
+  set_target_properties(hlmpc_programs_solve PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 if(HLMPC_HAVE_IPOPT)
   target_link_libraries(hlmpc_programs_solve PRIVATE hlmpc_ipopt)
 endif()

@@ -1,6 +1,7 @@
-// The hlmpc programs' entry points (examples/*.cpp are their main functions). They are compiled
-// together in one translation unit of hlmpc_program_mains (src/programs/CMakeLists.txt), where
-// the closed loop, the trainer and the search are instantiated once for all six programs.
+// The hlmpc programs' entry points (examples/*.cpp are their main functions). The six
+// closed-loop programs are compiled together in one translation unit of hlmpc_program_mains
+// (src/programs/CMakeLists.txt), where the closed loop, the trainer and the search are
+// instantiated once for all six; hlmpc-solve's is in hlmpc_programs_solve, with the solver choice.
 #pragma once
 
 namespace programs {
@@ -27,5 +28,9 @@ int search_main(int argc, char** argv);
 
 /// hlmpc-policy: Looks at and exports policy files. Returns the exit status.
 int policy_main(int argc, char** argv);
+
+/// hlmpc-solve: Solves MPC instances read from JSON and prints the results as JSON. Returns the
+/// exit status.
+int solve_main(int argc, char** argv);
 
 }  // namespace programs

@@ -43,6 +43,19 @@ hlmpc::MpcSettings<Car> instance_base_settings(const std::string& actuation) {
                                hlmpc::actuation_from_name(actuation, "--mpc"));
 }
 
+std::vector<hlmpc::io::JsonInstance<Car>> read_instances(const nlohmann::json& doc,
+                                                         const std::string& actuation) {
+  const hlmpc::MpcSettings<Car> base = instance_base_settings(actuation);
+  const bool many = doc.is_array();
+  const nlohmann::json items = many ? doc : nlohmann::json::array({doc});
+  std::vector<hlmpc::io::JsonInstance<Car>> instances;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::string where = many ? "instance " + std::to_string(i) + ": " : "";
+    instances.push_back(hlmpc::io::read_instance<Car>(items[i], base, where));
+  }
+  return instances;
+}
+
 hlmpc::SolveResult<Car> solve_one(const hlmpc::io::JsonInstance<Car>& item,
                                   const std::string& solver_name) {
   const hlmpc::MpcProblem<Car> problem(Car{}, item.settings);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "hlmpc/io/json_instance.hpp"
 #include "hlmpc/mpc/problem.hpp"
@@ -21,6 +22,13 @@ std::string solver_name_for(const hlmpc::io::JsonInstance<Car>& item, const std:
 /// actuation), with its tolerance and iteration cap when given.
 hlmpc::SolveResult<Car> solve_one(const hlmpc::io::JsonInstance<Car>& item,
                                   const std::string& solver_name);
+
+/// The instances of a JSON document, one instance or an array of them (docs/solve_json.md), each
+/// on the MPC of `actuation` ("paper" or "rate-limited") unless its own keys say otherwise.
+/// Throws hlmpc::invalid_argument naming the bad value (after "instance i: " in an array), or
+/// nlohmann::json::exception for a value of the wrong JSON type.
+std::vector<hlmpc::io::JsonInstance<Car>> read_instances(const nlohmann::json& doc,
+                                                         const std::string& actuation);
 
 /// The MPC settings an instance starts from: the defaults with `actuation` ("paper" or
 /// "rate-limited"; an instance's "mpc" and rate keys override them).
