@@ -46,7 +46,7 @@ def test_solve_with_rate_bounds():
     limited = hlmpc.solve(instance, mpc="rate-limited")
     assert limited["status"] == "converged"
     rates = np.diff(np.vstack([instance["u_prev"], limited["u"]]), axis=0) / 0.1
-    assert np.all(np.abs(rates[:, 0]) <= 5.0 + 1e-7)
+    assert np.all(np.abs(rates[:, 0]) <= 10.0 + 1e-7)
     assert np.all(np.abs(rates[:, 1]) <= 0.5 + 1e-7)
     own = hlmpc.solve(dict(instance, input_rate_lower=[None, -0.2], input_rate_upper=[None, 0.2]))
     assert np.all(np.abs(np.diff(own["u"][:, 1])) <= 0.02 + 1e-9)

@@ -287,8 +287,8 @@ TEST_CASE("an evaluation with the rate-limited MPC applies only inputs a car can
       s, hlmpc::ActiveSetSolver<Car>(limited), expert, eo);
   const auto ev_paper =
       hlmpc::evaluate<hlmpc::LaneChangeScenario>(s, hlmpc::ActiveSetSolver<Car>(paper), expert, eo);
-  CHECK(ev_limited.steering_rate_quantile(1.0) <= 0.5 + 1e-6);
-  CHECK(ev_limited.jerk_quantile(1.0) <= 5.0 + 1e-6);
+  CHECK(ev_limited.steering_rate_quantile(1.0) <= hlmpc::passenger_car_steering_rate + 1e-6);
+  CHECK(ev_limited.jerk_quantile(1.0) <= hlmpc::passenger_car_jerk + 1e-6);
   CHECK(ev_limited.steering_reversals() == 0);
   CHECK(ev_limited.fallback_steps() == 0);
   // The paper's MPC is the one that steers from bound to bound.
