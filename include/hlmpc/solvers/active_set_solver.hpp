@@ -194,7 +194,10 @@ class ActiveSetSolver {
         }
       }
     }
-    if (ms().has_input_rate_bounds()) project_rates(warm);
+    if (ms().has_input_rate_bounds()) {
+      project_rates(warm);
+      if (seeded) hold_seed_rates(snap);
+    }
     stages_[0].x = in().x0;
     for (int k = 0; k < n; ++k) {
       stages_[k + 1].x = problem_.model().step(Xv(stages_[k].x), Uv(stages_[k].u), ms().dt);
@@ -217,8 +220,8 @@ class ActiveSetSolver {
   }
 
   // The start's inputs projected, stage by stage, into the rate bounds after the projected input
-  // before; an input moved off its bound is freed. A cold start holds no rate bound yet: holding
-  // those a seed comes near made cold solves slower (the primal method then releases most).
+  // before; an input moved off its bound is freed. A cold start holds no rate bound yet (but see
+  // hold_seed_rates).
   void project_rates(bool warm) {
     const int n = horizon();
     for (int k = 0; k < n; ++k) {
@@ -234,6 +237,39 @@ class ActiveSetSolver {
         }
       }
       s.u = u;
+    }
+  }
+
+  // A seed's free inputs whose rate lies within `snap` of the rate range of a bound start on that
+  // bound, held exactly, as its inputs near an input bound are: from the interior point's
+  // solution, whose active rate bounds it leaves just inside, the primal method would otherwise
+  // add them one recursion at a time (about 50 per cold solve on the lane changes, against 2-3).
+  // Only the rates on a bound to the seed's precision: holding those merely near one made cold
+  // solves slower (the primal method then released most).
+  void hold_seed_rates(double snap) {
+    const int n = horizon();
+    for (int k = 0; k < n; ++k) {
+      Stage& s = stages_[k];
+      const Uv before = k == 0 ? in().u_prev : stages_[k - 1].u;
+      for (int i = 0; i < nu; ++i) {
+        const double lo = ms().input_rate_lower(i), hi = ms().input_rate_upper(i);
+        if (s.bound[i] != Bound::free || (!std::isfinite(lo) && !std::isfinite(hi))) continue;
+        // The rate range, or the one finite bound's size (as the multiplier's band).
+        const double range = std::isfinite(lo) && std::isfinite(hi) ? hi - lo
+                             : std::isfinite(hi)                    ? hi
+                                                                    : -lo;
+        const double band = snap * ms().dt * range, rate = s.u(i) - before(i);
+        const double on_upper = before(i) + ms().dt * hi, on_lower = before(i) + ms().dt * lo;
+        if (std::isfinite(hi) && std::abs(rate - ms().dt * hi) <= band &&
+            on_upper <= ms().input_upper(i)) {
+          s.rate[i] = Bound::upper;
+          s.u(i) = on_upper;
+        } else if (std::isfinite(lo) && std::abs(rate - ms().dt * lo) <= band &&
+                   on_lower >= ms().input_lower(i)) {
+          s.rate[i] = Bound::lower;
+          s.u(i) = on_lower;
+        }
+      }
     }
   }
 
