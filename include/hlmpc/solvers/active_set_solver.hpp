@@ -281,10 +281,10 @@ class ActiveSetSolver {
     record_.result.iterations = cold_iterations_;
     int sqp = 0;
     bool restarted = false;
-    // A warm (or given) start that stalls, or has not converged after cold_restart_after
-    // iterations, is abandoned once for the interior-point cold start: the shifted active set can
-    // be far from the new one after a sharp manoeuvre, and the primal method then changes it one
-    // bound per recursion.
+    // A warm (or given) start that stalls, has not converged after cold_restart_after
+    // iterations, or has used half the recursion budget, is abandoned once for the
+    // interior-point cold start: the shifted active set can be far from the new one after a
+    // sharp manoeuvre, and the primal method then changes it one bound per recursion.
     const auto may_restart = [&](int since_start, bool stalled) {
       return warm_started_ && !restarted && !settings_.real_time_iteration &&
              settings_.cold_start == Settings::ColdStart::interior_point &&
@@ -318,7 +318,7 @@ class ActiveSetSolver {
         record_.result.message = "deadline reached";
         return;
       }
-      if (may_restart(since_start, false)) {
+      if (may_restart(since_start, 2 * qp_.recursions() >= settings_.max_recursions)) {
         restart();
         since_start = -1;
         continue;

@@ -22,8 +22,11 @@ struct ActiveSetSolverSettings {
   };
   ColdStart cold_start = ColdStart::interior_point;  ///< start point of a cold solve
   /// SQP iterations after which a warm solve that has not converged (or one that stalls) restarts
-  /// once from the interior-point cold start; 0: never. Not in real-time-iteration mode.
-  int cold_restart_after = 30;
+  /// once from the interior-point cold start; 0: never. Not in real-time-iteration mode. Half the
+  /// default iteration cap: the moving goal's slow warm solves mostly converge within 30-50
+  /// iterations of one recursion each, which costs less than a restart's cold start, and a
+  /// start far from the solution still has iterations left after its restart (docs/mpc.md).
+  int cold_restart_after = 50;
   /// Centred interior-point steps (without Mehrotra's second-order term) that the cold start
   /// takes first; if they have not converged by then, it starts again with the corrector (the
   /// structured solver's default, up to cold_start_iterations). The centred steps are cheaper and,
