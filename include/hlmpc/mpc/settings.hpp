@@ -72,6 +72,16 @@ struct MpcSettings {
            (input_rate_upper.array() < std::numeric_limits<double>::infinity()).any();
   }
 
+  /// The size of input i's rate limits [input unit/s]: upper - lower, or the one finite bound's
+  /// size, or +infinity without a limit. Tolerances "on a rate bound" are relative to it.
+  double input_rate_range(int i) const {
+    const double lo = input_rate_lower(i), hi = input_rate_upper(i);
+    if (std::isfinite(lo) && std::isfinite(hi)) return hi - lo;
+    if (std::isfinite(hi)) return hi;
+    if (std::isfinite(lo)) return -lo;
+    return std::numeric_limits<double>::infinity();
+  }
+
   /// The bounds u_k may take after the input `before` (u_{k-1}, or u_prev at k = 0): the input
   /// bounds intersected with the rate bounds. Empty (lower > upper) only when `before` lies
   /// outside the input bounds, further than one stage of the rate bounds can recover.

@@ -254,11 +254,7 @@ class ActiveSetSolver {
       for (int i = 0; i < nu; ++i) {
         const double lo = ms().input_rate_lower(i), hi = ms().input_rate_upper(i);
         if (s.bound[i] != Bound::free || (!std::isfinite(lo) && !std::isfinite(hi))) continue;
-        // The rate range, or the one finite bound's size (as the multiplier's band).
-        const double range = std::isfinite(lo) && std::isfinite(hi) ? hi - lo
-                             : std::isfinite(hi)                    ? hi
-                                                                    : -lo;
-        const double band = snap * ms().dt * range, rate = s.u(i) - before(i);
+        const double band = snap * ms().dt * ms().input_rate_range(i), rate = s.u(i) - before(i);
         const double on_upper = before(i) + ms().dt * hi, on_lower = before(i) + ms().dt * lo;
         if (std::isfinite(hi) && std::abs(rate - ms().dt * hi) <= band &&
             on_upper <= ms().input_upper(i)) {

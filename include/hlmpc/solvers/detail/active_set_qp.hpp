@@ -68,10 +68,7 @@ class ActiveSetQp {
     const double bound = mpc.dt * (upper ? mpc.input_rate_upper(i) : mpc.input_rate_lower(i));
     // A step shorter than 1 leaves the iterate near, not on, the bound it holds (1e-5 of the
     // rate range per stage, or of the one finite bound).
-    const double range = std::isfinite(mpc.input_rate_lower(i) + mpc.input_rate_upper(i))
-                             ? mpc.input_rate_upper(i) - mpc.input_rate_lower(i)
-                             : std::abs(upper ? mpc.input_rate_upper(i) : mpc.input_rate_lower(i));
-    const double band = 1e-5 * mpc.dt * range;
+    const double band = 1e-5 * mpc.dt * mpc.input_rate_range(i);
     if (std::abs(w - bound) > band) return 0.0;
     return upper ? s.rate_eta(i) : -s.rate_eta(i);
   }
