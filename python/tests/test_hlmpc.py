@@ -3,6 +3,8 @@ PYTHONPATH=<build>/python HLMPC_BIN=<build>/bin python3 -m pytest python/tests).
 import json
 import os
 import subprocess
+import sys
+import threading
 import time
 
 import numpy as np
@@ -160,23 +162,43 @@ def test_rollouts_same_outcomes_with_one_and_two_threads():
     assert [r["reward"] for r in one] == [r["reward"] for r in two]
 
 
-def test_rollouts_run_in_parallel():
-    if (os.cpu_count() or 1) < 2:
-        pytest.skip("one core")
+def test_rollouts_release_the_gil():
+    # A Python thread counts while a batch runs in C++: with the GIL released it counts through
+    # the whole call; holding it, it could count only in the one switch interval (5 ms) before the
+    # call began. No wall-clock ratio: the machine may be shared (CTest runs tests side by side).
     policy = hlmpc.load_policy(SHIPPED)
     env = hlmpc.LaneChangeEnv()
-    seeds = list(range(200, 216))
-    zs = np.array([policy.decide(env.reset(s)) for s in seeds])
-    ratios = []
-    for _ in range(3):  # the machine is shared: the best of three
-        t = time.perf_counter()
-        env.rollouts(zs, seeds, threads=1)
-        one = time.perf_counter() - t
-        t = time.perf_counter()
-        env.rollouts(zs, seeds, threads=2)
-        two = time.perf_counter() - t
-        ratios.append(two / one)
-    assert min(ratios) < 0.85, ratios
+    z = policy.decide(env.reset(200))
+    switch = sys.getswitchinterval()
+    count = [0]
+    stop = threading.Event()
+
+    def counter():
+        while not stop.is_set():
+            count[0] += 1
+
+    thread = threading.Thread(target=counter)
+    thread.start()
+    try:
+        time.sleep(0.1)
+        batch = 8
+        while True:  # a batch long enough to tell the two apart, whatever the machine's speed
+            seeds = list(range(200, 200 + batch))
+            start, t = count[0], time.perf_counter()
+            env.rollouts(np.tile(z, (batch, 1)), seeds, threads=2)
+            during, duration = count[0] - start, time.perf_counter() - t
+            if duration > 20 * switch or batch >= 4096:
+                break
+            batch *= 2
+        # The counter's own rate, over the same time (main thread asleep, GIL free).
+        start = count[0]
+        time.sleep(duration)
+        alone = count[0] - start
+    finally:
+        stop.set()
+        thread.join()
+    assert duration > 20 * switch, duration
+    assert during > 0.1 * alone, (during, alone, duration)
 
 
 def test_env_bad_input():

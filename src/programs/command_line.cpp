@@ -168,7 +168,8 @@ void add_common_options(CommandLine& cli, CommonOptions& o) {
 void add_mpc_option(CommandLine& cli, CommonOptions& o) {
   cli.add("--mpc", o.mpc,
           "the MPC's actuation: paper (input bounds only), rate-limited (a passenger "
-          "car's jerk and steering-rate bounds too, docs/mpc.md), or policy (the one the "
+          "car's jerk and steering-rate bounds too, and a steering-rate weight, docs/mpc.md), "
+          "or policy (the one the "
           "policy was trained with; " +
               std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)")
       .one_of({"paper", "rate-limited", "policy"})

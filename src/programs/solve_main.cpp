@@ -24,7 +24,8 @@ int solve_main(int argc, char** argv) {
           "structured, active-set, slsqp, ipopt, mma, ccsaq, lbfgs, ...");
   cli.add("--mpc", mpc,
           "the MPC of instances without an \"mpc\" key: paper (input bounds only) or "
-          "rate-limited (a passenger car's jerk and steering-rate bounds too)")
+          "rate-limited (a passenger car's jerk and steering-rate bounds too, and a "
+          "steering-rate weight)")
       .one_of({"paper", "rate-limited"})
       .show_default();
   cli.footer("Example: hlmpc-solve --solver active-set tests/data/instance.json\n");

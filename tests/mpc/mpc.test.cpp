@@ -88,3 +88,22 @@ TEST_CASE("settings and instances are validated with the field named") {
   in.x0(2) = NAN;
   CHECK_THROWS_WITH_AS(in.validate(), doctest::Contains("x0[2]"), hlmpc::invalid_argument);
 }
+
+TEST_CASE("an actuation sets the rate bounds and the steering rate's weight, and nothing else") {
+  hlmpc::MpcSettings<Car> custom;
+  custom.input_rate_weight(0) = 3.0;  // the jerk's weight is the caller's
+  custom.horizon = 20;
+  const auto limited = hlmpc::with_actuation(custom, hlmpc::Actuation::rate_limited);
+  CHECK(limited.input_rate_upper(0) == hlmpc::passenger_car_jerk);
+  CHECK(limited.input_rate_lower(1) == -hlmpc::passenger_car_steering_rate);
+  CHECK(limited.input_rate_weight(1) == hlmpc::passenger_car_steering_rate_weight);
+  CHECK(limited.input_rate_weight(0) == 3.0);
+  CHECK(limited.horizon == 20);
+  // Back to the paper's from the rate-limited one (a JSON instance's "mpc": "paper" under
+  // hlmpc-solve --mpc rate-limited): no bounds, and the paper's weight again.
+  const auto paper = hlmpc::with_actuation(limited, hlmpc::Actuation::paper);
+  const hlmpc::MpcSettings<Car> defaults;
+  CHECK_FALSE(paper.has_input_rate_bounds());
+  CHECK(paper.input_rate_weight(1) == defaults.input_rate_weight(1));
+  CHECK(paper.input_rate_weight(0) == 3.0);
+}

@@ -17,7 +17,8 @@ namespace {
 using hlmpc_test::Car;
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-// A passenger car's limits (docs/mpc.md): 5 m/s^3 of jerk, 0.5 rad/s of road-wheel steering.
+// Rate bounds of a passenger car's size (5 m/s^3 of jerk, 0.5 rad/s of road-wheel steering), with
+// the paper's rate weights: the solvers' handling of the bounds, not the programs' preset.
 hlmpc::MpcSettings<Car> limited() {
   hlmpc::MpcSettings<Car> s;
   s.input_rate_lower << -5.0, -0.5;

@@ -15,7 +15,8 @@ namespace hlmpc {
 /// Which actuation the MPC assumes.
 enum class Actuation {
   paper,        ///< spec §2: input bounds and the rate cost only (the rates are not bounded)
-  rate_limited  ///< also a passenger car's jerk and road-wheel steering-rate bounds
+  rate_limited  ///< also a passenger car's jerk and road-wheel steering-rate bounds, and a
+                ///< heavier weight on the steering rate
 };
 
 /// Jerk bound of the rate-limited MPC [m/s^3], both signs: what a passenger car's brakes and
@@ -28,6 +29,13 @@ inline constexpr double passenger_car_jerk = 10.0;
 /// 0.3-1.05 rad/s of passenger cars (Autoware's MPC lateral controller bounds the rate to 40-60
 /// deg/s, its command gate to 1 rad/s); a 0.1 rad lane-change steer takes 0.2 s at this rate.
 inline constexpr double passenger_car_steering_rate = 0.5;
+/// Weight of the steering rate in the rate-limited MPC's cost, Q_du of delta [per rad^2 of
+/// delta_k - delta_{k-1}], against the paper's 0.1: with the bound alone the optimum rides it
+/// (long steering ramps at 0.5 rad/s), and its warm solves then change long chains of active
+/// rate bounds one bound per recursion. 1e4 is the smallest power of ten at which the warm
+/// solves' p99 stays under 0.5 ms on the tuning instances. A stage at the full rate (0.05 rad)
+/// then costs 25, what 2-9 mm of lateral error cost at the learned peak weights (docs/mpc.md).
+inline constexpr double passenger_car_steering_rate_weight = 1e4;
 
 /// The name of an actuation: "paper" or "rate-limited".
 inline std::string_view to_string(Actuation a) {
@@ -42,17 +50,20 @@ inline Actuation actuation_from_name(const std::string& name, const char* field 
                          "\": expected \"paper\" or \"rate-limited\"");
 }
 
-/// `settings` with the input-rate bounds of actuation `a`: infinite for the paper's MPC, a
-/// passenger car's jerk and steering rate (inputs a [m/s^2], delta [rad]) for the rate-limited
-/// one. The rest of the settings is kept.
+/// `settings` with the input-rate bounds and the steering rate's weight of actuation `a` (inputs
+/// a [m/s^2], delta [rad]): for the paper's MPC no bounds and its weight (spec §2); for the
+/// rate-limited one a passenger car's jerk and steering rate, and the steering rate's weight
+/// above. The rest of the settings, the jerk's weight among them, is kept.
 template <VehicleModel M>
 requires(M::nu == 2) MpcSettings<M> with_actuation(MpcSettings<M> settings, Actuation a) {
-  const MpcSettings<M> unlimited;
-  settings.input_rate_lower = unlimited.input_rate_lower;
-  settings.input_rate_upper = unlimited.input_rate_upper;
+  const MpcSettings<M> paper;
+  settings.input_rate_lower = paper.input_rate_lower;
+  settings.input_rate_upper = paper.input_rate_upper;
+  settings.input_rate_weight(1) = paper.input_rate_weight(1);
   if (a == Actuation::rate_limited) {
     settings.input_rate_lower << -passenger_car_jerk, -passenger_car_steering_rate;
     settings.input_rate_upper << passenger_car_jerk, passenger_car_steering_rate;
+    settings.input_rate_weight(1) = passenger_car_steering_rate_weight;
   }
   return settings;
 }
