@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "../mpc_fixtures.hpp"
@@ -330,6 +331,34 @@ TEST_CASE("structured solver without the second-order corrector: fewer cold iter
   // The benchmark's cold set (docs/mpc.md: 23.5 against 38.4 per solve; with the corrector,
   // instance 7 stops at the 200-iteration cap).
   CHECK(iterations_without < iterations_with);
+}
+
+TEST_CASE("structured solver with the corrector: every cold instance of the benchmark converges") {
+  // The regularisation of the exact Hessian is scaled by the cost's curvature: scaled by the
+  // barrier-inflated Hessian (1e9 at a steering angle near its bound), it alternated between too
+  // little and far too much, and benchmark instance 7 ran to the 200-iteration cap (docs/mpc.md).
+  const hlmpc::MpcProblem<Car> problem;
+  hlmpc::StructuredSolver<Car> solver(problem);
+  for (unsigned seed = 0; seed < 16; ++seed) {
+    CAPTURE(seed);
+    const auto& r = solver.solve(hlmpc::testing::lane_change_instance(seed));
+    REQUIRE(r.status == hlmpc::Status::converged);
+    CHECK(r.kkt_residual <= 1e-6);
+    CHECK(r.iterations < 100);
+  }
+}
+
+TEST_CASE("structured solver settings: a hysteresis below 1 or NaN is rejected by name") {
+  for (double bad : {0.5, -1.0, std::nan("")}) {
+    CAPTURE(bad);
+    hlmpc::StructuredSolverSettings s;
+    s.exact_hessian_hysteresis = bad;
+    CHECK_THROWS_WITH_AS(s.validate(), doctest::Contains("exact_hessian_hysteresis"),
+                         hlmpc::invalid_argument);
+  }
+  hlmpc::StructuredSolverSettings one;
+  one.exact_hessian_hysteresis = 1.0;  // no hysteresis: the switch of before 2026-12-25
+  CHECK_NOTHROW(one.validate());
 }
 
 TEST_CASE("a moving goal: every stage's goal moves on, and the solvers optimise that cost") {

@@ -217,6 +217,7 @@ class StructuredSolver {
   void iterate(Clock::time_point t0) {
     const int cap = settings_.real_time_iteration ? 1 : settings_.max_iterations;
     regularisation_ = 0.0;
+    exact_used_ = false;
     record_.result.iterations = 0;
     record_.result.status = Status::max_iterations;
     for (int it = 0;; ++it) {
@@ -336,9 +337,12 @@ class StructuredSolver {
   bool newton_step() {
     const double mu = step().mean_complementarity(0, 0);
     // Far from a solution the costates are poor and the exact Hessian strongly indefinite:
-    // Gauss-Newton until the residual falls below exact_hessian_below.
-    const bool want_exact = settings_.hessian == Settings::Hessian::exact &&
-                            record_.kkt < settings_.exact_hessian_below;
+    // Gauss-Newton until the residual falls below exact_hessian_below (and, once below, until it
+    // rises above exact_hessian_hysteresis times that).
+    const double below =
+        settings_.exact_hessian_below * (exact_used_ ? settings_.exact_hessian_hysteresis : 1.0);
+    const bool want_exact = settings_.hessian == Settings::Hessian::exact && record_.kkt < below;
+    exact_used_ = exact_used_ || want_exact;
     if (want_exact) dynamics_curvature();
     // Levenberg-Marquardt safeguard of the exact Hessian: a step without progress is recomputed
     // with a larger regularisation; after a few, with the Gauss-Newton Hessian.
@@ -452,16 +456,14 @@ class StructuredSolver {
         .search(target, fraction);
   }
 
+  // The scale of the regularisation: the cost's own curvature. The barriers' (up to 1e9 at an
+  // input on its bound, 1e12 on a chain of active rate bounds) would make every regularisation a
+  // gradient step in the states and inputs whose weights are small: an exact Hessian needing any
+  // regularisation then alternated between too little and far too much, and the cold starts
+  // crept (docs/mpc.md, "The regularisation's scale").
   double hessian_scale() const {
-    double m = 1.0;
-    if (rates()) {
-      // The rate barriers' curvature (up to 1e12 on a chain of active rate bounds) would make
-      // every regularisation a gradient step: the cost's own curvature sets the scale.
-      m = std::max(m, 2.0 * (ms().input_weight + ms().input_rate_weight).maxCoeff());
-      for (const Stage& s : stages_) m = std::max(m, s.hxx.maxCoeff());
-      return m;
-    }
-    for (const Stage& s : stages_) m = std::max({m, s.hx.maxCoeff(), s.huu.maxCoeff()});
+    double m = std::max(1.0, 2.0 * (ms().input_weight + ms().input_rate_weight).maxCoeff());
+    for (const Stage& s : stages_) m = std::max(m, s.hxx.maxCoeff());
     return m;
   }
 
@@ -478,6 +480,7 @@ class StructuredSolver {
   double kkt_scale_ = 1.0;
   double stationarity_ = 0.0;
   bool exact_ = false;
+  bool exact_used_ = false;  // in this solve: the switch back to Gauss-Newton has hysteresis
 };
 
 // The entry points are defined out of the class, so that they are not inline: an explicit

@@ -19,6 +19,10 @@ struct StructuredSolverSettings {
   };
   Hessian hessian = Hessian::exact;  ///< Hessian of the Newton steps
   double exact_hessian_below = 1.0;  ///< KKT residual below which the exact Hessian is used
+  /// Once used in a solve, the exact Hessian stays while the KKT residual is below this multiple
+  /// of exact_hessian_below: a bold exact step that lifts the residual just above the switch
+  /// otherwise hands the solve back to Gauss-Newton, which can creep (docs/mpc.md).
+  double exact_hessian_hysteresis = 3.0;
   int max_iterations = 200;  ///< iteration cap (each iteration is one Riccati factorisation)
   double tolerance = 1e-6;   ///< KKT residual for convergence (docs/mpc.md defines its scaling)
   double deadline = std::numeric_limits<double>::infinity();  ///< wall-clock limit per solve [s]
@@ -35,6 +39,8 @@ struct StructuredSolverSettings {
   /// Throws hlmpc::invalid_argument naming the first bad field.
   void validate() const {
     detail::require_stopping_criteria(max_iterations, tolerance, deadline);
+    detail::require(exact_hessian_hysteresis >= 1, "exact_hessian_hysteresis",
+                    exact_hessian_hysteresis, "must be at least 1");
     detail::require(std::isfinite(initial_barrier) && initial_barrier > 0, "initial_barrier",
                     initial_barrier, "must be positive");
     detail::require(std::isfinite(warm_barrier) && warm_barrier > 0, "warm_barrier", warm_barrier,
