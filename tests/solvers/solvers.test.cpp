@@ -247,7 +247,8 @@ TEST_CASE("an exception inside the model becomes a failed status with its messag
 }
 
 // This instance stalled above tolerance while the exact Hessian started only below a residual of
-// 1e-2 (Gauss-Newton converges linearly here); it converges in 88 iterations with the default 1.
+// 1e-2 (Gauss-Newton converges linearly here); it converges in 75 iterations with the default 1
+// (88 before 2026-12-25).
 TEST_CASE("kinematic lane keeping converges within the default cap") {
   const hlmpc::MpcProblem<hlmpc::KinematicBicycle> problem;
   hlmpc::StructuredSolver<hlmpc::KinematicBicycle> solver(problem);
@@ -328,8 +329,8 @@ TEST_CASE("structured solver without the second-order corrector: fewer cold iter
     CHECK(r.kkt_residual <= 1e-6);
     iterations_without += r.iterations;
   }
-  // The benchmark's cold set (docs/mpc.md: 23.5 against 38.4 per solve; with the corrector,
-  // instance 7 stops at the 200-iteration cap).
+  // The benchmark's cold set (docs/mpc.md: 23.5 against 38.4 per solve before the
+  // regularisation's scale of 2026-12-25, when the corrector ran instance 7 to its cap).
   CHECK(iterations_without < iterations_with);
 }
 
