@@ -89,9 +89,7 @@ void set_data_directory() {
 py::object solve(const py::object& instance, const std::optional<std::string>& solver,
                  const std::string& mpc) {
   const nlohmann::json doc = to_json(instance);
-  if (mpc != "paper" && mpc != "rate-limited") {
-    throw py::value_error("mpc = \"" + mpc + "\": must be paper or rate-limited");
-  }
+  hlmpc::from_string<hlmpc::Actuation>(mpc, "mpc");  // checked before any instance is read
   std::vector<hlmpc::io::JsonInstance<Car>> parsed;
   try {
     parsed = programs::read_instances(doc, mpc);
@@ -120,36 +118,19 @@ programs::CommonOptions common_options(const std::string& method, const std::str
                                        int curriculum, const std::optional<std::string>& solver,
                                        const std::optional<std::string>& policy,
                                        const std::string& mpc = "policy",
-                                       const std::string& goal = "policy") {
-  const auto& names = programs::method_names();
-  const auto m = names.find(method);
-  if (m == names.end()) {
-    throw py::value_error("method = \"" + method +
-                          "\": must be mpc-he, mpc-crl, mpc-rl or mpc-se3-crl");
-  }
-  if (scenario != "paper" && scenario != "reference") {
-    throw py::value_error("scenario = \"" + scenario + "\": must be paper or reference");
-  }
+                                       const std::string& goal = "policy",
+                                       const std::string& plant = "policy") {
   if (curriculum < 1 || curriculum > 3) {
     throw py::value_error("curriculum = " + std::to_string(curriculum) + ": must be 1, 2 or 3");
   }
-  const std::string s = solver.value_or("active-set");
-  if (s != "active-set" && s != "structured") {
-    throw py::value_error("solver = \"" + s + "\": must be active-set or structured");
-  }
-  if (mpc != "paper" && mpc != "rate-limited" && mpc != "policy") {
-    throw py::value_error("mpc = \"" + mpc + "\": must be paper, rate-limited or policy");
-  }
-  if (goal != "static" && goal != "moving" && goal != "policy") {
-    throw py::value_error("goal = \"" + goal + "\": must be static, moving or policy");
-  }
   programs::CommonOptions o;
-  o.mpc = mpc;
-  o.goal = goal;
-  o.method = m->second;
-  o.scenario = scenario;
+  o.method = hlmpc::from_string<programs::Method>(method, "method");
+  o.scenario = hlmpc::from_string<programs::ScenarioKind>(scenario, "scenario");
   o.curriculum = curriculum;
-  o.solver = s;
+  if (solver) o.solver = hlmpc::from_string<programs::SolverKind>(*solver, "solver");
+  o.mpc = programs::choice_or_policy<hlmpc::Actuation>(mpc, "mpc");
+  o.goal = programs::choice_or_policy<programs::Goal>(goal, "goal");
+  o.plant = programs::choice_or_policy<hlmpc::PlantKind>(plant, "plant");
   o.policy = policy.value_or("");
   return o;
 }
@@ -167,17 +148,11 @@ py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
                     const std::optional<std::string>& policy, int curriculum,
                     const std::string& scenario, const std::optional<std::string>& solver,
                     int threads, const py::object& decision_period, const std::string& mpc,
-                    const std::string& goal) {
+                    const std::string& goal, const std::string& plant) {
   programs::EvaluationRequest r;
-  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal);
-  r.common.decision_period = decision_period_text(decision_period);
-  if (r.common.decision_period != "policy") {
-    try {
-      programs::parse_decision_period(r.common.decision_period);
-    } catch (const std::invalid_argument& e) {
-      throw py::value_error(e.what());
-    }
-  }
+  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal, plant);
+  r.common.decision_period =
+      programs::decision_period_or_policy(decision_period_text(decision_period), "decision_period");
   r.trials = trials;
   r.seed = seed;
   r.threads = threads;
@@ -216,12 +191,8 @@ class LaneChangeEnv {
   LaneChangeEnv(const std::string& scenario, int curriculum,
                 const std::optional<std::string>& solver, const std::string& layout,
                 const std::string& mpc, const std::string& goal)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)) {
-    if (layout != "augmented" && layout != "se3") {
-      throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
-    }
-    layout_ = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
-  }
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)),
+        layout_(hlmpc::from_string<hlmpc::LayoutKind>(layout, "layout")) {}
 
   py::array_t<double> reset(std::uint64_t seed) {
     seed_ = seed;
@@ -319,13 +290,12 @@ class DecisionEnv {
               const std::optional<std::string>& solver, const std::string& layout,
               const std::string& mpc, const std::string& goal)
       : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)) {
-    if (layout != "augmented" && layout != "se3") {
-      throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
-    }
     hlmpc::DecisionEnvironmentOptions eo;
-    eo.layout = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
+    eo.layout = hlmpc::from_string<hlmpc::LayoutKind>(layout, "layout");
     eo.decision_period = py::isinstance<py::str>(decision_period)
-                             ? programs::parse_decision_period(decision_period.cast<std::string>())
+                             ? programs::DecisionPeriod::parse(
+                                   decision_period.cast<std::string>(), "decision_period")
+                                   .seconds
                              : decision_period.cast<double>();
     eo.collision_weight = curriculum == 3 ? 2.0 : 1.0;
     eo.episode.moving_goal = programs::moving_goal_for(options_);
@@ -430,40 +400,27 @@ hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
                              const std::vector<int>& hidden, const std::string& output_map,
                              const std::string& scenario, const py::object& decision_period,
                              const std::string& goal) {
-  if (goal != "static" && goal != "moving") {
-    throw py::value_error("goal = \"" + goal + "\": must be static or moving");
-  }
-  if (layout != "augmented" && layout != "se3") {
-    throw py::value_error("layout = \"" + layout + "\": must be augmented or se3");
-  }
-  if (output_map != "relative" && output_map != "paper") {
-    throw py::value_error("output_map = \"" + output_map + "\": must be relative or paper");
-  }
-  const auto kind = layout == "se3" ? hlmpc::LayoutKind::se3 : hlmpc::LayoutKind::augmented;
-  double period = hlmpc::decide_once;
-  try {
-    period = programs::parse_decision_period(decision_period_text(decision_period));
-  } catch (const std::invalid_argument& e) {
-    throw py::value_error(e.what());
-  }
-  const auto schedule = std::isfinite(period) ? hlmpc::DecisionSchedule::every(period)
-                                              : hlmpc::DecisionSchedule::once();
+  const programs::Goal trained_goal = hlmpc::from_string<programs::Goal>(goal, "goal");
+  const auto kind = hlmpc::from_string<hlmpc::LayoutKind>(layout, "layout");
+  const auto map = hlmpc::from_string<programs::OutputMapKind>(output_map, "output_map");
+  const auto scenario_kind = hlmpc::from_string<programs::ScenarioKind>(scenario, "scenario");
+  const programs::DecisionPeriod period =
+      programs::DecisionPeriod::parse(decision_period_text(decision_period), "decision_period");
+  const auto schedule = period.redecides() ? hlmpc::DecisionSchedule::every(period.seconds)
+                                           : hlmpc::DecisionSchedule::once();
   double lane_y = 0;
   const auto norm = [&] {
-    if (scenario == "reference") {
+    if (scenario_kind == programs::ScenarioKind::reference) {
       const auto c = hlmpc::crl_curriculum<hlmpc::ReferenceScenario>();
       lane_y = hlmpc::ReferenceScenario(c.stages.front().scenario, 0).ego_start().y;
       return hlmpc::normalisation_for(c, 2000, schedule.frame);
-    }
-    if (scenario != "paper") {
-      throw py::value_error("scenario = \"" + scenario + "\": must be paper or reference");
     }
     const auto c = hlmpc::crl_curriculum<hlmpc::LaneChangeScenario>();
     lane_y = hlmpc::LaneChangeScenario(c.stages.front().scenario, 0).ego_start().y;
     return hlmpc::normalisation_for(c, 2000, schedule.frame);
   }();
   hlmpc::LearnerPreset preset = hlmpc::LearnerPreset::hlmpc_default();
-  preset.relative_output_map = output_map == "relative";
+  preset.relative_output_map = map == programs::OutputMapKind::relative;
   preset.schedule = schedule;
   hlmpc::Policy policy =
       hlmpc::Policy::create(kind, norm, seed, preset.output_map(kind, lane_y), hidden);
@@ -471,7 +428,7 @@ hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
   const auto np = policy.network().parameters().size();
   // The goal it is trained for travels with the file, as hlmpc-train's do, so that hlmpc-eval's
   // --goal policy evaluates it with that goal.
-  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json{{"goal", goal}},
+  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json{{"goal", hlmpc::name_of(trained_goal)}},
                            false};
 }
 
@@ -507,14 +464,16 @@ PYBIND11_MODULE(hlmpc, m) {
         py::arg("policy") = py::none(), py::arg("curriculum") = 3, py::arg("scenario") = "paper",
         py::arg("solver") = py::none(), py::arg("threads") = 0,
         py::arg("decision_period") = "policy", py::arg("mpc") = "policy",
-        py::arg("goal") = "policy",
+        py::arg("goal") = "policy", py::arg("plant") = "policy",
         "Evaluates a method (mpc-he, mpc-crl, mpc-rl, mpc-se3-crl) over `trials` seeded "
         "closed-loop trials, as hlmpc-eval does: the same numbers and the keys of its --json "
         "summary, plus trial_outcomes and trial_durations (per trial, in order). A learned "
         "method without `policy` uses its shipped policy. decision_period: 'policy' (the "
         "policy file's), 'once', or seconds; mpc: 'paper', 'rate-limited' (input-rate bounds, "
         "docs/mpc.md) or 'policy' (the one the policy was trained with); goal: 'static' (the "
-        "paper's), 'moving' (docs/mpc.md) or 'policy' (the policy's; moving for mpc-he).");
+        "paper's), 'moving' (docs/mpc.md) or 'policy' (the policy's; moving for mpc-he); plant: "
+        "'ideal' (the paper's), 'passenger-car' (actuators and saturating tyres, "
+        "docs/plant.md) or 'policy' (the policy's; ideal for mpc-he).");
 
   py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
                             "The lane-change world for episodic RL: reset(seed) gives the "
@@ -640,7 +599,7 @@ PYBIND11_MODULE(hlmpc, m) {
   m.def("new_policy", &new_policy, py::arg("layout") = "augmented", py::arg("seed") = 1,
         py::arg("hidden") = std::vector<int>{128, 128, 128, 128},
         py::arg("output_map") = "relative", py::arg("scenario") = "paper",
-        py::arg("decision_period") = "once", py::arg("goal") = programs::default_goal_name,
+        py::arg("decision_period") = "once", py::arg("goal") = std::string(hlmpc::name_of(programs::default_goal)),
         "A freshly initialised policy as hlmpc-train starts one: the observation normalisation "
         "of the three curricula, the output map (relative: hlmpc's; paper: the affine one), "
         "PyTorch-style initialisation from `seed`; decision_period (seconds, or 'once') makes "

@@ -2,7 +2,9 @@ find_package(doctest REQUIRED)
 include(doctest)
 
 set(HLMPC_TEST_SOURCES
+  core/name_table.test.cpp
   models/models.test.cpp
+  plant/plant.test.cpp
   mpc/mpc.test.cpp
   solvers/solvers.test.cpp
   solvers/active_set.test.cpp

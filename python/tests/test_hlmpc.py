@@ -274,7 +274,7 @@ def test_decision_env_batches_in_threads_and_bad_input():
         env.step(np.zeros(4))
     with pytest.raises(ValueError, match="decision_period"):
         hlmpc.DecisionEnv(decision_period=0.0)
-    with pytest.raises(ValueError, match="decision-period"):
+    with pytest.raises(ValueError, match="decision_period sometimes"):
         hlmpc.DecisionEnv(decision_period="sometimes")
     with pytest.raises(ValueError, match="twice"):
         hlmpc.step_batch([env, env], np.zeros((2, 13)))

@@ -37,6 +37,16 @@ CommandLineOption& CommandLineOption::one_of(std::initializer_list<const char*> 
   return *this;
 }
 
+CommandLineOption& CommandLineOption::one_of(const std::vector<std::string>& names) {
+  option_->check(CLI::IsMember(names));
+  return *this;
+}
+
+CommandLineOption& CommandLineOption::default_text(const std::string& text) {
+  option_->default_str(text);
+  return *this;
+}
+
 CommandLineOption& CommandLineOption::check(
     std::function<std::string(const std::string&)> validator) {
   option_->check(std::move(validator));
@@ -109,80 +119,81 @@ int CommandLine::parse(int argc, char** argv) {
   return -1;
 }
 
-void add_simulator_options(CommandLine& cli, std::string& sim, std::string& road) {
-  cli.add("--sim", sim,
-          "numeric (hlmpc's own traffic) or sumo (co-simulation with SUMO; trials run one "
-          "at a time)")
-      .one_of({"numeric", "sumo"})
-      .show_default();
-  cli.add("--road", road, "with --sim sumo: straight or ring (a curved ring-road section)")
-      .one_of({"straight", "ring"})
+void add_simulator_options(CommandLine& cli, CommonOptions& o) {
+  add_choice(cli, "--sim", o.sim,
+             "numeric (hlmpc's own traffic) or sumo (co-simulation with SUMO; trials run one "
+             "at a time)");
+  add_choice(cli, "--road", o.road,
+             "with --sim sumo: straight or ring (a curved ring-road section)");
+}
+
+void add_scenario_option(CommandLine& cli, CommonOptions& o) {
+  add_choice(cli, "--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)");
+}
+
+void add_curriculum_and_iteration_options(CommandLine& cli, CommonOptions& o) {
+  cli.add("--curriculum", o.curriculum, "scenario setting 1, 2 or 3").range(1, 3).show_default();
+  cli.add("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
+      .range(1, 100000)
       .show_default();
 }
 
 void add_decision_period_option(CommandLine& cli, CommonOptions& o) {
-  cli.add("--decision-period", o.decision_period,
-          "seconds between decisions of z, once (the paper: z held from t = 0), or policy "
-          "(the period the policy was trained with; once for mpc-he)")
-
+  cli.add_function<std::string>(
+         "--decision-period",
+         [&o](const std::string& v) {
+           o.decision_period = decision_period_or_policy(v, "--decision-period");
+         },
+         "seconds between decisions of z, once (the paper: z held from t = 0), or policy "
+         "(the period the policy was trained with; once for mpc-he)")
       .check([](const std::string& v) {
-        if (v == "policy") return std::string();
         try {
-          parse_decision_period(v);
+          decision_period_or_policy(v, "--decision-period");
         } catch (const std::exception& e) {
           return std::string(e.what());
         }
         return std::string();
       })
-      .show_default();
+      .default_text(std::string(from_policy_name));
 }
 
 void add_solver_option(CommandLine& cli, CommonOptions& o) {
-  cli.add("--solver", o.solver,
-          "MPC solver: active-set (the default, docs/mpc.md) or structured (interior "
-          "point)")
-      .one_of({"structured", "active-set"})
-      .show_default();
+  add_choice(cli, "--solver", o.solver,
+             "MPC solver: active-set (the default, docs/mpc.md) or structured (interior point)");
 }
 
 void add_common_options(CommandLine& cli, CommonOptions& o) {
-  cli.add_function<std::string>(
-         "--method", [&o](const std::string& name) { o.method = method_names().at(name); },
-         "mpc-he, mpc-crl, mpc-rl or mpc-se3-crl")
+  add_choice(cli, "--method", o.method, "mpc-he, mpc-crl, mpc-rl or mpc-se3-crl")
       .required()
-      .one_of({"mpc-he", "mpc-crl", "mpc-rl", "mpc-se3-crl"});
+      .default_text("");
   cli.add("--policy", o.policy,
           "a learned method's policy file (default: the shipped policy, "
           "share/hlmpc/policies/METHOD.json)");
-  cli.add("--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)")
-      .one_of({"paper", "reference"})
-      .show_default();
-  add_simulator_options(cli, o.sim, o.road);
-  cli.add("--curriculum", o.curriculum, "scenario setting 1, 2 or 3").range(1, 3).show_default();
-  cli.add("--max-iterations", o.max_iterations, "MPC iteration cap per solve")
-      .range(1, 100000)
-      .show_default();
+  add_scenario_option(cli, o);
+  add_simulator_options(cli, o);
+  add_curriculum_and_iteration_options(cli, o);
   add_mpc_option(cli, o);
 }
 
 void add_mpc_option(CommandLine& cli, CommonOptions& o) {
-  cli.add("--mpc", o.mpc,
-          "the MPC's actuation: paper (input bounds only), rate-limited (a passenger "
-          "car's jerk and steering-rate bounds too, and a steering-rate weight, docs/mpc.md), "
-          "or policy (the one the "
-          "policy was trained with; " +
-              std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)")
-      .one_of({"paper", "rate-limited", "policy"})
-      .show_default();
-  cli.add("--goal", o.goal,
-          "the MPC's goal over the horizon: static (the paper: the gap's centre now, at "
-          "every stage), moving (moving on at the gap's current speed, docs/mpc.md), or "
-          "policy (the one the policy was trained with; " +
-              std::string(default_goal_name) +
-              " for mpc-he and hlmpc-search; hlmpc-train: the preset's, moving for hlmpc, "
-              "static for paper)")
-      .one_of({"static", "moving", "policy"})
-      .show_default();
+  add_choice_or_policy(cli, "--mpc", o.mpc,
+                       "the MPC's actuation: paper (input bounds only), rate-limited (a passenger "
+                       "car's jerk and steering-rate bounds too, and a steering-rate weight, "
+                       "docs/mpc.md), or policy (the one the policy was trained with; " +
+                           std::string(hlmpc::to_string(default_actuation)) + " for mpc-he)");
+  add_choice_or_policy(cli, "--plant", o.plant,
+                       "the car that executes the MPC's commands: ideal (the paper's: every "
+                       "command at once, linear tyres), passenger-car (actuator dead times, lags "
+                       "and rate limits, tyres that saturate at mu = 0.9; docs/plant.md), or "
+                       "policy (the one the policy was trained in; " +
+                           std::string(hlmpc::name_of(default_plant)) + " for mpc-he)");
+  add_choice_or_policy(cli, "--goal", o.goal,
+                       "the MPC's goal over the horizon: static (the paper: the gap's centre now, "
+                       "at every stage), moving (moving on at the gap's current speed, "
+                       "docs/mpc.md), or policy (the one the policy was trained with; " +
+                           std::string(hlmpc::name_of(default_goal)) +
+                           " for mpc-he and hlmpc-search; hlmpc-train: the preset's, moving for "
+                           "hlmpc, static for paper)");
 }
 
 }  // namespace programs

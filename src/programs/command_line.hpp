@@ -9,9 +9,11 @@
 #include <functional>
 #include <initializer_list>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "hlmpc/core/name_table.hpp"
 #include "programs/options.hpp"
 
 namespace CLI {
@@ -32,6 +34,9 @@ class CommandLineOption {
   CommandLineOption& non_negative();
   CommandLineOption& positive();
   CommandLineOption& one_of(std::initializer_list<const char*> names);
+  CommandLineOption& one_of(const std::vector<std::string>& names);
+  /// The default shown in --help, for options stored through a function.
+  CommandLineOption& default_text(const std::string& text);
   /// A check that returns an empty string for a good value, else the message.
   CommandLineOption& check(std::function<std::string(const std::string&)> validator);
 
@@ -77,8 +82,52 @@ class CommandLine {
   std::vector<std::unique_ptr<CommandLine>> subcommands_;
 };
 
+/// `name` parsed into `value` through E's name table: the names are the option's allowed values
+/// (in its check and its --help), and the value it had is shown as the default.
+template <hlmpc::NamedEnum E>
+CommandLineOption add_choice(CommandLine& cli, const std::string& name, E& value,
+                             const std::string& help) {
+  return cli
+      .add_function<std::string>(
+          name, [&value, name](const std::string& v) { value = hlmpc::from_string<E>(v, name); },
+          help)
+      .one_of(hlmpc::names_of<E>().names())
+      .default_text(std::string(hlmpc::name_of(value)));
+}
+
+/// As add_choice, for a choice that "policy" leaves to the policy file (nullopt).
+template <hlmpc::NamedEnum E>
+CommandLineOption add_choice_or_policy(CommandLine& cli, const std::string& name,
+                                       std::optional<E>& value, const std::string& help) {
+  std::vector<std::string> names = hlmpc::names_of<E>().names();
+  names.emplace_back(from_policy_name);
+  return cli
+      .add_function<std::string>(
+          name,
+          [&value, name](const std::string& v) { value = choice_or_policy<E>(v, name); }, help)
+      .one_of(names)
+      .default_text(std::string(name_or_policy(value)));
+}
+
+/// As add_choice, for an override that is unset (nullopt) unless given.
+template <hlmpc::NamedEnum E>
+CommandLineOption add_override(CommandLine& cli, const std::string& name, std::optional<E>& value,
+                               const std::string& help) {
+  return cli
+      .add_function<std::string>(
+          name, [&value, name](const std::string& v) { value = hlmpc::from_string<E>(v, name); },
+          help)
+      .one_of(hlmpc::names_of<E>().names());
+}
+
 /// `--sim` and `--road`: the simulator (numeric or SUMO) and, in SUMO, the road.
-void add_simulator_options(CommandLine& cli, std::string& sim, std::string& road);
+void add_simulator_options(CommandLine& cli, CommonOptions& o);
+
+/// `--scenario`: the paper's scenario or the reference implementation's.
+void add_scenario_option(CommandLine& cli, CommonOptions& o);
+
+/// `--curriculum` and `--max-iterations`.
+void add_curriculum_and_iteration_options(CommandLine& cli, CommonOptions& o);
 
 /// `--decision-period`, for the programs that run closed loops with a decision source.
 void add_decision_period_option(CommandLine& cli, CommonOptions& o);

@@ -17,7 +17,7 @@ namespace {
 // settings.
 template <class F>
 decltype(auto) with_environment_scenario(const CommonOptions& o, F&& f) {
-  if (o.scenario == "reference") {
+  if (o.scenario == ScenarioKind::reference) {
     return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
              hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum));
   }
@@ -66,6 +66,7 @@ FixedDecisionRollout roll_out_fixed_decision(const CommonOptions& o, hlmpc::Layo
     hlmpc::EpisodeOptions eo;
     eo.record = record;
     eo.moving_goal = moving_goal_for(o);
+    eo.plant = hlmpc::PlantSettings::of(plant_for(o));
     FixedDecisionRollout r;
     r.episode = with_solver(o, problem, [&](auto& solver) {
       hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);

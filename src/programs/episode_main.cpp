@@ -100,6 +100,7 @@ int programs::episode_main(int argc, char** argv) {
       hlmpc::EpisodeOptions eo;
       eo.record = true;
       eo.moving_goal = moving_goal_for(o);
+      eo.plant = hlmpc::PlantSettings::of(plant_for(o));
       const hlmpc::Episode<Car> ep = with_solver(o, problem, [&](auto& solver) {
         hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
         return with_decision_source(o, problem.settings(), [&](const auto& d) {
@@ -122,10 +123,10 @@ int programs::episode_main(int argc, char** argv) {
       hlmpc::write_file_atomically(dir / "traffic.csv", t.traffic);
       nlohmann::json scene;
       scene["method"] = display_name(o.method);
-      scene["scenario"] = o.scenario;
-      scene["sim"] = o.sim;
-      scene["solver"] = o.solver;
-      if (o.sim == "sumo") scene["road"] = o.road;
+      scene["scenario"] = hlmpc::name_of(o.scenario);
+      scene["sim"] = hlmpc::name_of(o.sim);
+      scene["solver"] = hlmpc::name_of(o.solver);
+      if (o.sim == Simulator::sumo) scene["road"] = hlmpc::name_of(o.road);
       if constexpr (requires { scenario.shift(); }) {
         // The road's centreline (from the world origin along +x; a ring turns left), and where
         // the scenario's frame sits on it: for plots in the world frame.

@@ -67,15 +67,18 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
       100 * ev.rate(Outcome::success), 100 * ci(0), 100 * ci(1), 100 * ev.rate(Outcome::collision),
       100 * ev.rate(Outcome::timeout), ev.mean_episode_time(), 1e3 * ev.solve_time_quantile(0.5),
       1e3 * ev.solve_time_quantile(0.99), 1e3 * ev.solve_time_quantile(1.0), ev.fallback_steps());
-  const std::string sim = o.request.common.sim == "sumo"
-                              ? " in SUMO (" + o.request.common.road + " road)"
-                              : std::string();
+  const std::string sim =
+      o.request.common.sim == Simulator::sumo
+          ? " in SUMO (" + std::string(hlmpc::name_of(o.request.common.road)) + " road)"
+          : std::string();
   std::printf(
-      "scenario %s%s, curriculum %d, seed %llu, mpc %s, %s goal; %ld steps in %.2f s wall\n",
-      o.request.common.scenario.c_str(), sim.c_str(), o.request.common.curriculum,
+      "scenario %s%s, curriculum %d, seed %llu, mpc %s, %s goal, %s plant; %ld steps in %.2f s "
+      "wall\n",
+      hlmpc::name_of(o.request.common.scenario).data(), sim.c_str(), o.request.common.curriculum,
       static_cast<unsigned long long>(o.request.seed),
       std::string(hlmpc::to_string(actuation_for(o.request.common))).c_str(),
-      moving_goal_for(o.request.common) ? "moving" : "static", ev.steps(), ev.wall_time);
+      hlmpc::name_of(goal_for(o.request.common)).data(),
+      hlmpc::name_of(plant_for(o.request.common)).data(), ev.steps(), ev.wall_time);
   std::printf(
       "comfort: steering rate p50/p99/max %.2f/%.2f/%.2f rad/s, jerk p99 %.1f m/s^3, %ld "
       "bound-to-bound steering reversals (%.2f per trial)\n",

@@ -24,7 +24,7 @@ hlmpc::Evaluation run_evaluation(const EvaluationRequest& r) {
   hlmpc::Evaluation result;
   with_scenario(r.common, [&](auto* tag, const auto& settings) {
     using Sc = std::remove_pointer_t<decltype(tag)>;
-    result = r.common.solver == "structured"
+    result = r.common.solver == SolverKind::structured
                  ? evaluate_pair<Sc, hlmpc::StructuredSolver<Car>>(r, settings)
                  : evaluate_pair<Sc, hlmpc::ActiveSetSolver<Car>>(r, settings);
     return 0;
@@ -37,10 +37,10 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
   const auto ci = ev.ci95(Outcome::success);
   nlohmann::json j;
   j["method"] = display_name(r.common.method);
-  j["scenario"] = r.common.scenario;
-  j["sim"] = r.common.sim;
-  j["solver"] = r.common.solver;
-  if (r.common.sim == "sumo") j["road"] = r.common.road;
+  j["scenario"] = hlmpc::name_of(r.common.scenario);
+  j["sim"] = hlmpc::name_of(r.common.sim);
+  j["solver"] = hlmpc::name_of(r.common.solver);
+  if (r.common.sim == Simulator::sumo) j["road"] = hlmpc::name_of(r.common.road);
   j["curriculum"] = r.common.curriculum;
   const double period = ev.trials.empty() ? hlmpc::decide_once : ev.decision_period;
   j["decision_period"] = std::isfinite(period) ? nlohmann::json(period) : nlohmann::json("once");
@@ -61,7 +61,8 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
                        {"p99", 1e3 * ev.solve_time_quantile(0.99)},
                        {"max", 1e3 * ev.solve_time_quantile(1.0)}};
   j["mpc"] = std::string(hlmpc::to_string(actuation_for(r.common)));
-  j["goal"] = moving_goal_for(r.common) ? "moving" : "static";
+  j["goal"] = hlmpc::name_of(goal_for(r.common));
+  j["plant"] = hlmpc::name_of(plant_for(r.common));
   // Comfort over every closed-loop step (docs/scenario.md): the bound-to-bound steering of the
   // paper's MPC shows here.
   j["comfort"] = {{"steering_rate_rad_s",

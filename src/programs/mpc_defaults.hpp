@@ -4,17 +4,19 @@
 #pragma once
 
 #include "hlmpc/mpc/actuation.hpp"
+#include "programs/run_config.hpp"
 
 namespace programs {
 
 /// The actuation of the programs' MPC by default (docs/mpc.md, "Input-rate bounds").
 inline constexpr hlmpc::Actuation default_actuation = hlmpc::Actuation::paper;
 
-/// Whether the programs' MPC has the moving goal by default (docs/mpc.md, "The moving goal");
-/// `--goal static` gives the paper's.
-inline constexpr bool default_moving_goal = true;
+/// The goal of the programs' MPC by default (docs/mpc.md, "The moving goal"); `--goal static`
+/// gives the paper's.
+inline constexpr Goal default_goal = Goal::moving;
 
-/// The name of the default goal, as --goal spells it.
-inline constexpr const char* default_goal_name = default_moving_goal ? "moving" : "static";
+/// The plant of the programs by default (docs/plant.md): the paper's ideal plant, until the
+/// policies are trained in the passenger car's (`--plant passenger-car`).
+inline constexpr hlmpc::PlantKind default_plant = hlmpc::PlantKind::ideal;
 
 }  // namespace programs

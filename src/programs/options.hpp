@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -21,6 +20,7 @@
 #include "hlmpc/scenario/reference_scenario.hpp"
 #include "programs/files.hpp"
 #include "programs/mpc_defaults.hpp"
+#include "programs/run_config.hpp"
 #include "programs/solvers.hpp"
 #if HLMPC_HAVE_SUMO
 #include "hlmpc/sumo/sumo_scenario.hpp"
@@ -28,25 +28,12 @@
 
 namespace programs {
 
-/// The methods of the paper's Table I.
-enum class Method { he, crl, rl, se3_crl };
-
-inline const std::map<std::string, Method>& method_names() {
-  static const std::map<std::string, Method> names{{"mpc-he", Method::he},
-                                                   {"mpc-crl", Method::crl},
-                                                   {"mpc-rl", Method::rl},
-                                                   {"mpc-se3-crl", Method::se3_crl}};
-  return names;
-}
-
 /// The method's command-line name ("mpc-crl", ...).
 inline std::string command_name(Method m) {
-  for (const auto& [name, method] : method_names()) {
-    if (method == m) return name;
-  }
-  return "?";
+  return std::string(hlmpc::name_of(m));
 }
 
+/// The method's name in the paper's Table I ("MPC-CRL", ...).
 inline std::string display_name(Method m) {
   switch (m) {
     case Method::he:
@@ -61,59 +48,11 @@ inline std::string display_name(Method m) {
   return "?";
 }
 
-/// Options every closed-loop program takes.
-struct CommonOptions {
-  Method method = Method::he;
-  std::string policy;
-  std::string scenario = "paper";
-  std::string sim = "numeric";
-  std::string road = "straight";
-  int curriculum = 3;
-  int max_iterations = 200;
-  std::string solver = "active-set";
-  /// Seconds between decisions, "once", or "policy": the policy file's own period (once for
-  /// MPC-HE and for policy files before version 3).
-  std::string decision_period = "policy";
-  /// The MPC's actuation: "paper", "rate-limited", or "policy": the one the policy was trained
-  /// with (recorded in its file; "paper" for files that do not say), default_actuation for MPC-HE.
-  std::string mpc = "policy";
-  /// The MPC's goal over the horizon: "static" (the paper: the gap's centre now, at every
-  /// stage), "moving" (moving on at the gap's current speed), or "policy": the one the policy was
-  /// trained with ("static" for files that do not say; default_moving_goal for MPC-HE).
-  std::string goal = "policy";
-};
-
-/// Whether a goal name means the moving goal; throws std::invalid_argument naming `field`.
-inline bool moving_goal_from_name(const std::string& name, const char* field) {
-  if (name == "moving") return true;
-  if (name == "static") return false;
-  throw std::invalid_argument(std::string(field) + " = \"" + name +
-                              "\": expected \"static\" or \"moving\"");
-}
-
-/// A --decision-period value ("once" or positive seconds) as a period; throws
-/// std::invalid_argument naming the bad value.
-inline double parse_decision_period(const std::string& text) {
-  if (text == "once") return hlmpc::decide_once;
-  std::size_t used = 0;
-  double v = NAN;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(v) || v <= 0) {
-    throw std::invalid_argument("--decision-period " + text +
-                                ": must be \"once\" or a positive number of seconds");
-  }
-  return v;
-}
-
 /// The decision period an episode of `source` runs with under the options: --decision-period,
 /// or, by default, the period the policy was trained with (once for MPC-HE).
 template <class D>
 double decision_period_for(const CommonOptions& o, const D& source) {
-  if (o.decision_period != "policy") return parse_decision_period(o.decision_period);
+  if (o.decision_period) return o.decision_period->seconds;
   if constexpr (requires { source.policy->schedule(); }) {
     return source.policy->schedule().period;
   } else {
@@ -136,9 +75,18 @@ inline std::string policy_path(const CommonOptions& o, bool announce) {
   return path;
 }
 
-/// Whether the options run the MPC with the moving goal (--goal; "policy" reads the policy
-/// file's training record). Defined in policies.cpp, the one file that parses policy files.
-bool moving_goal_for(const CommonOptions& o);
+/// The goal the options run the MPC with (--goal; "policy" reads the policy file's training
+/// record). Defined in policies.cpp, the one file that parses policy files.
+Goal goal_for(const CommonOptions& o);
+
+/// Whether the options run the MPC with the moving goal (goal_for).
+inline bool moving_goal_for(const CommonOptions& o) {
+  return goal_for(o) == Goal::moving;
+}
+
+/// The plant the options run the closed loop in (--plant; "policy" reads the policy file's
+/// training record). Defined in policies.cpp.
+hlmpc::PlantKind plant_for(const CommonOptions& o);
 
 /// The actuation the options run the MPC with (--mpc; "policy" reads the policy file's training
 /// record). Defined in policies.cpp.
@@ -164,7 +112,7 @@ S make_solver(const CommonOptions& o, const hlmpc::MpcProblem<Car>& problem) {
 /// Calls f with the solver named by the options, built for `problem` with their iteration cap.
 template <class F>
 decltype(auto) with_solver(const CommonOptions& o, const hlmpc::MpcProblem<Car>& problem, F&& f) {
-  if (o.solver == "structured") {
+  if (o.solver == SolverKind::structured) {
     auto solver = make_solver<hlmpc::StructuredSolver<Car>>(o, problem);
     return f(solver);
   }
@@ -205,14 +153,14 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
 /// curriculum's settings as its second argument.
 template <class F>
 int with_scenario(const CommonOptions& o, F&& f) {
-  if (o.sim == "sumo") {
-    if (o.scenario != "paper") {
+  if (o.sim == Simulator::sumo) {
+    if (o.scenario != ScenarioKind::paper) {
       throw std::invalid_argument("--sim sumo runs the paper scenario only, not --scenario " +
-                                  o.scenario);
+                                  std::string(hlmpc::name_of(o.scenario)));
     }
 #if HLMPC_HAVE_SUMO
     auto settings = hlmpc::SumoLaneChangeSettings::curriculum(o.curriculum);
-    settings.network.road = o.road == "ring" ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
+    settings.network.road = o.road == Road::ring ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
     return f(static_cast<hlmpc::SumoLaneChangeScenario*>(nullptr), settings);
 #else
     throw std::invalid_argument(
@@ -220,8 +168,8 @@ int with_scenario(const CommonOptions& o, F&& f) {
         "reconfigure)");
 #endif
   }
-  if (o.road != "straight") throw std::invalid_argument("--road needs --sim sumo");
-  if (o.scenario == "reference") {
+  if (o.road != Road::straight) throw std::invalid_argument("--road needs --sim sumo");
+  if (o.scenario == ScenarioKind::reference) {
     return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
              hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum));
   }
@@ -231,8 +179,8 @@ int with_scenario(const CommonOptions& o, F&& f) {
 
 /// Worker threads for `requested` under simulator `sim`: libsumo runs one simulation per
 /// process, so SUMO runs use one (and say so when more were asked for).
-inline int threads_for(const std::string& sim, int requested) {
-  if (sim != "sumo") return requested;
+inline int threads_for(Simulator sim, int requested) {
+  if (sim != Simulator::sumo) return requested;
   if (requested != 1) {
     std::fprintf(stderr,
                  "note: with --sim sumo the episodes run one at a time (libsumo runs one "

@@ -22,10 +22,22 @@ void write_policy_file_without_optimiser(const std::filesystem::path& path,
   hlmpc::save_policy_without_optimiser(path, file);
 }
 
-bool moving_goal_of(const hlmpc::PolicyFile& file) {
+Goal goal_of(const hlmpc::PolicyFile& file) {
   const auto it = file.training.find("goal");
-  if (it == file.training.end() || !it->is_string()) return false;
-  return moving_goal_from_name(it->get<std::string>(), "policy training.goal");
+  if (it == file.training.end() || !it->is_string()) return Goal::fixed;
+  return hlmpc::from_string<Goal>(it->get<std::string>(), "policy training.goal");
+}
+
+hlmpc::PlantKind plant_of(const hlmpc::PolicyFile& file) {
+  const auto it = file.training.find("plant");
+  if (it == file.training.end() || !it->is_string()) return hlmpc::PlantKind::ideal;
+  return hlmpc::from_string<hlmpc::PlantKind>(it->get<std::string>(), "policy training.plant");
+}
+
+hlmpc::PlantKind plant_for(const CommonOptions& o) {
+  if (o.plant) return *o.plant;
+  if (o.method == Method::he) return default_plant;
+  return plant_of(read_policy_file(policy_path(o, false)));
 }
 
 hlmpc::Actuation actuation_of(const hlmpc::PolicyFile& file) {
@@ -34,14 +46,14 @@ hlmpc::Actuation actuation_of(const hlmpc::PolicyFile& file) {
   return hlmpc::actuation_from_name(it->get<std::string>(), "policy training.mpc");
 }
 
-bool moving_goal_for(const CommonOptions& o) {
-  if (o.goal != "policy") return moving_goal_from_name(o.goal, "--goal");
-  if (o.method == Method::he) return default_moving_goal;
-  return moving_goal_of(read_policy_file(policy_path(o, false)));
+Goal goal_for(const CommonOptions& o) {
+  if (o.goal) return *o.goal;
+  if (o.method == Method::he) return default_goal;
+  return goal_of(read_policy_file(policy_path(o, false)));
 }
 
 hlmpc::Actuation actuation_for(const CommonOptions& o) {
-  if (o.mpc != "policy") return hlmpc::actuation_from_name(o.mpc, "--mpc");
+  if (o.mpc) return *o.mpc;
   if (o.method == Method::he) return default_actuation;
   return actuation_of(read_policy_file(policy_path(o, false)));
 }

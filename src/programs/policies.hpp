@@ -8,6 +8,7 @@
 
 #include "hlmpc/io/policy_file.hpp"
 #include "hlmpc/mpc/actuation.hpp"
+#include "programs/run_config.hpp"
 
 namespace programs {
 
@@ -21,9 +22,13 @@ void write_policy_file(const std::filesystem::path& path, const hlmpc::PolicyFil
 void write_policy_file_without_optimiser(const std::filesystem::path& path,
                                          const hlmpc::PolicyFile& file);
 
-/// Whether a policy file was trained with the moving goal (its training record's "goal";
-/// "static" when the file does not say).
-bool moving_goal_of(const hlmpc::PolicyFile& file);
+/// The goal a policy file was trained with (its training record's "goal"; static when the file
+/// does not say).
+Goal goal_of(const hlmpc::PolicyFile& file);
+
+/// The plant a policy file was trained in (its training record's "plant"; ideal when the file
+/// does not say, as every file written before the plant existed).
+hlmpc::PlantKind plant_of(const hlmpc::PolicyFile& file);
 
 /// The actuation a policy file was trained with (its training record's "mpc"; "paper" when the
 /// file does not say, as every file written before input-rate bounds existed).

@@ -45,10 +45,10 @@ nlohmann::json summary(const SearchOptions& o, const std::vector<hlmpc::Decision
   }
   const double n = std::max<std::size_t>(r.size(), 1);
   return {
-      {"scenario", o.common.scenario},
-      {"sim", o.common.sim},
+      {"scenario", hlmpc::name_of(o.common.scenario)},
+      {"sim", hlmpc::name_of(o.common.sim)},
       {"curriculum", o.common.curriculum},
-      {"solver", o.common.solver},
+      {"solver", hlmpc::name_of(o.common.solver)},
       {"trials", r.size()},
       {"seed", o.seed},
       {"budget", o.search.budget},
@@ -75,16 +75,9 @@ int programs::search_main(int argc, char** argv) {
       .show_default();
   cli.add("--seed", o.seed, "evaluation seed (trial i plays scenario trial_seed(seed, i))")
       .show_default();
-  cli.add("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
-      .one_of({"paper", "reference"})
-      .show_default();
-  add_simulator_options(cli, o.common.sim, o.common.road);
-  cli.add("--curriculum", o.common.curriculum, "scenario setting 1, 2 or 3")
-      .range(1, 3)
-      .show_default();
-  cli.add("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
-      .range(1, 100000)
-      .show_default();
+  add_scenario_option(cli, o.common);
+  add_simulator_options(cli, o.common);
+  add_curriculum_and_iteration_options(cli, o.common);
   add_solver_option(cli, o.common);
   add_mpc_option(cli, o.common);
   cli.add("--budget", o.search.budget, "episodes per scenario at most")
@@ -107,9 +100,8 @@ int programs::search_main(int argc, char** argv) {
       ProgressLine progress("scenarios", "scenarios");
       const auto t0 = std::chrono::steady_clock::now();
       hlmpc::EpisodeOptions episode;
-      episode.moving_goal = o.common.goal == "policy"
-                                ? default_moving_goal
-                                : moving_goal_from_name(o.common.goal, "--goal");
+      episode.moving_goal = o.common.goal.value_or(default_goal) == Goal::moving;
+      episode.plant = hlmpc::PlantSettings::of(o.common.plant.value_or(default_plant));
       const auto results = with_solver(o.common, problem, [&](const auto& solver) {
         return hlmpc::search_decisions<hlmpc::AugmentedLayout, Sc>(
             settings, solver, hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), o.search,

@@ -36,7 +36,7 @@ struct TrainOptions {
     c.method = Method::crl;
     return c;
   }();
-  std::string preset = "hlmpc";
+  LearnerPresetName preset = LearnerPresetName::hlmpc;
   std::string fine_tune_from;  // --sim sumo: the numerical run whose policy.json is fine-tuned
   std::uint64_t seed = 1;
   std::string updates;
@@ -48,68 +48,43 @@ struct TrainOptions {
   // Overrides of the preset (unset: the preset's value).
   std::optional<bool> central;
   std::optional<int> scenarios_per_update;
-  std::optional<std::string> estimator;
-  std::optional<std::string> perturb;
+  std::optional<hlmpc::GradientEstimator> estimator;
+  std::optional<hlmpc::PerturbationSpace> perturb;
   std::optional<int> directions;
   std::optional<double> perturbation_std;
   std::optional<bool> rank_shaping;
-  std::optional<std::string> output_map;
+  std::optional<Switch> rank_shaping_switch;  // --rank-shaping as given
+  std::optional<OutputMapKind> output_map;
   std::optional<double> learning_rate;
   std::optional<int> decay_every;
-  std::optional<std::string> decision_period;
-  std::optional<std::string> redecision_estimator;
+  std::optional<DecisionPeriod> decision_period;
+  std::optional<hlmpc::RedecisionEstimator> redecision_estimator;
   std::optional<double> parameter_std;
-  std::optional<std::string> speed_reference;
+  std::optional<SpeedReference> speed_reference;
 };
-
-const char* redecision_estimator_name(hlmpc::RedecisionEstimator e) {
-  switch (e) {
-    case hlmpc::RedecisionEstimator::parameter:
-      return "parameter";
-    case hlmpc::RedecisionEstimator::output_held:
-      return "output-held";
-    case hlmpc::RedecisionEstimator::branch:
-      return "branch";
-    case hlmpc::RedecisionEstimator::output:
-      return "output";
-  }
-  return "?";
-}
 
 // The preset with the command line's overrides applied.
 hlmpc::LearnerPreset learner_for(const TrainOptions& o) {
-  hlmpc::LearnerPreset p = hlmpc::LearnerPreset::named(o.preset);
+  hlmpc::LearnerPreset p = hlmpc::LearnerPreset::named(std::string(hlmpc::name_of(o.preset)));
   hlmpc::TrainerOptions& t = p.trainer;
-  if (o.estimator) {
-    t.estimator = *o.estimator == "antithetic" ? hlmpc::GradientEstimator::antithetic
-                                               : hlmpc::GradientEstimator::coordinate;
-  }
-  if (o.perturb) {
-    t.space = *o.perturb == "output" ? hlmpc::PerturbationSpace::output
-                                     : hlmpc::PerturbationSpace::decision;
-  }
+  if (o.estimator) t.estimator = *o.estimator;
+  if (o.perturb) t.space = *o.perturb;
   if (o.central) t.central_differences = *o.central;
   if (o.scenarios_per_update) t.scenarios_per_update = *o.scenarios_per_update;
   if (o.directions) t.directions = *o.directions;
   if (o.perturbation_std) t.perturbation_std = *o.perturbation_std;
   if (o.rank_shaping) t.rank_shaping = *o.rank_shaping;
-  if (o.output_map) p.relative_output_map = *o.output_map == "relative";
+  if (o.output_map) p.relative_output_map = *o.output_map == OutputMapKind::relative;
   if (o.learning_rate) p.adam.learning_rate = *o.learning_rate;
   if (o.decay_every) p.adam.decay_every = *o.decay_every;
   if (o.decision_period) {
-    const double period = parse_decision_period(*o.decision_period);
-    p.schedule = std::isfinite(period) ? hlmpc::DecisionSchedule::every(period)
-                                       : hlmpc::DecisionSchedule::once();
+    p.schedule = o.decision_period->redecides()
+                     ? hlmpc::DecisionSchedule::every(o.decision_period->seconds)
+                     : hlmpc::DecisionSchedule::once();
   }
-  if (o.redecision_estimator) {
-    t.redecision_estimator =
-        *o.redecision_estimator == "parameter"     ? hlmpc::RedecisionEstimator::parameter
-        : *o.redecision_estimator == "output-held" ? hlmpc::RedecisionEstimator::output_held
-        : *o.redecision_estimator == "branch"      ? hlmpc::RedecisionEstimator::branch
-                                                   : hlmpc::RedecisionEstimator::output;
-  }
+  if (o.redecision_estimator) t.redecision_estimator = *o.redecision_estimator;
   if (o.parameter_std) t.parameter_std = *o.parameter_std;
-  if (o.speed_reference) p.speed_from_gap = *o.speed_reference == "gap";
+  if (o.speed_reference) p.speed_from_gap = *o.speed_reference == SpeedReference::gap;
   if (p.speed_from_gap && !(p.schedule.redecides() && p.relative_output_map)) {
     throw std::invalid_argument(
         "--speed-reference gap applies to re-deciding policies with the relative output map "
@@ -169,16 +144,23 @@ hlmpc::Curriculum<Sc> curriculum_for(const TrainOptions& o, const std::vector<in
 
 // The actuation this run trains with: --mpc, or default_actuation ("policy" has no policy yet).
 hlmpc::Actuation training_actuation(const TrainOptions& o) {
-  return o.common.mpc == "policy" ? default_actuation
-                                  : hlmpc::actuation_from_name(o.common.mpc, "--mpc");
+  return o.common.mpc.value_or(default_actuation);
+}
+
+// The plant this run trains in: --plant, or a fine-tuned policy's own (default_plant without
+// one).
+hlmpc::PlantKind training_plant(const TrainOptions& o) {
+  if (o.common.plant) return *o.common.plant;
+  if (o.fine_tune_from.empty()) return default_plant;
+  return plant_of(read_policy_file(fs::path(o.fine_tune_from) / "policy.json"));
 }
 
 // Whether this run trains with the moving goal: --goal, or a fine-tuned policy's own ("policy"
 // without one: the preset's, moving for hlmpc, static for paper).
 bool training_moving_goal(const TrainOptions& o) {
-  if (o.common.goal != "policy") return moving_goal_from_name(o.common.goal, "--goal");
+  if (o.common.goal) return *o.common.goal == Goal::moving;
   if (o.fine_tune_from.empty()) return learner_for(o).trainer.episode.moving_goal;
-  return moving_goal_of(read_policy_file(fs::path(o.fine_tune_from) / "policy.json"));
+  return goal_of(read_policy_file(fs::path(o.fine_tune_from) / "policy.json")) == Goal::moving;
 }
 
 nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerPreset& p,
@@ -187,19 +169,19 @@ nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerP
                                     const hlmpc::TrainerOptions& t) {
   return {{"method", display_name(o.common.method)},
           {"preset", p.name},
-          {"solver", o.common.solver},
-          {"estimator",
-           t.estimator == hlmpc::GradientEstimator::antithetic ? "antithetic" : "coordinate"},
-          {"perturb", t.space == hlmpc::PerturbationSpace::output ? "output" : "decision"},
+          {"solver", hlmpc::name_of(o.common.solver)},
+          {"estimator", hlmpc::name_of(t.estimator)},
+          {"perturb", hlmpc::name_of(t.space)},
           {"directions", t.directions},
           {"perturbation_std", t.perturbation_std},
           {"rank_shaping", t.rank_shaping},
-          {"output_map", p.relative_output_map ? "relative" : "paper"},
+          {"output_map", hlmpc::name_of(p.relative_output_map ? OutputMapKind::relative
+                                                               : OutputMapKind::paper)},
           {"learning_rate", p.adam.learning_rate},
           {"decay_every", p.adam.decay_every},
-          {"scenario", o.common.scenario},
-          {"sim", o.common.sim},
-          {"road", o.common.road},
+          {"scenario", hlmpc::name_of(o.common.scenario)},
+          {"sim", hlmpc::name_of(o.common.sim)},
+          {"road", hlmpc::name_of(o.common.road)},
           {"fine_tuned_from", o.fine_tune_from},
           {"seed", o.seed},
           {"stage_names", names},
@@ -207,7 +189,7 @@ nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerP
           {"updates_done", done},
           {"decision_period",
            p.schedule.redecides() ? nlohmann::json(p.schedule.period) : nlohmann::json("once")},
-          {"redecision_estimator", redecision_estimator_name(t.redecision_estimator)},
+          {"redecision_estimator", hlmpc::name_of(t.redecision_estimator)},
           {"parameter_std", t.parameter_std},
           {"central_differences", t.central_differences},
           {"scenarios_per_update", t.scenarios_per_update},
@@ -226,8 +208,9 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
   if (training_actuation(o) != hlmpc::Actuation::paper) {
     j["mpc"] = std::string(hlmpc::to_string(training_actuation(o)));
   }
-  if (training_moving_goal(o)) j["goal"] = "moving";
-  if (p.speed_from_gap) j["speed_reference"] = "gap";
+  if (training_moving_goal(o)) j["goal"] = hlmpc::name_of(Goal::moving);
+  if (p.speed_from_gap) j["speed_reference"] = hlmpc::name_of(SpeedReference::gap);
+  if (training_plant(o) != hlmpc::PlantKind::ideal) j["plant"] = hlmpc::name_of(training_plant(o));
   return j;
 }
 
@@ -310,7 +293,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     // Keys recorded only where they differ from the paper: a checkpoint that has one this run
     // lacks is a mismatch too.
     for (const auto& [key, fallback] :
-         {std::pair<const char*, const char*>{"goal", "static"}, {"speed_reference", "absolute"}}) {
+         {std::pair<const char*, const char*>{"goal", "static"},
+          {"speed_reference", "absolute"},
+          {"plant", "ideal"}}) {
       const std::string got = state->training.value(key, fallback);
       const std::string want = expected.value(key, fallback);
       if (got != want) {
@@ -341,7 +326,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     if (preset.schedule != state->policy.schedule()) {
       if (preset.schedule.frame != state->policy.schedule().frame) {
         throw std::invalid_argument(
-            "--decision-period " + o.decision_period.value_or("") + ": " + from.string() +
+            "--decision-period " + std::to_string(preset.schedule.period) + ": " + from.string() +
             " was trained with the " +
             std::string(hlmpc::to_string(state->policy.schedule().frame)) +
             " observation frame, which that period does not use (docs/learning.md)");
@@ -374,6 +359,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
   to.seed = o.seed;
   to.threads = threads_for(o.common.sim, o.threads);
   to.episode.moving_goal = training_moving_goal(o);
+  to.episode.plant = hlmpc::PlantSettings::of(training_plant(o));
 #if HLMPC_HAVE_MPI
   if (world && world->size() > 1) {
     if (state->policy.schedule().redecides()) {
@@ -453,11 +439,10 @@ int programs::train_main(int argc, char** argv) {
   programs::CommandLine cli{
       "Train the high-level policy over a curriculum (finite-difference policy gradient)."};
   TrainOptions o;
-  cli.add_function<std::string>(
-         "--method", [&o](const std::string& name) { o.common.method = method_names().at(name); },
-         "mpc-crl, mpc-rl or mpc-se3-crl")
+  add_choice(cli, "--method", o.common.method,
+             "mpc-crl, mpc-rl or mpc-se3-crl (mpc-he has no policy to train)")
       .required()
-      .one_of({"mpc-crl", "mpc-rl", "mpc-se3-crl"});
+      .default_text("");
   cli.add("--seed", o.seed, "training seed").show_default();
   cli.add("--updates", o.updates,
           "updates per stage: a,b,c for mpc-crl and mpc-se3-crl, n for mpc-rl (hlmpc: "
@@ -467,21 +452,17 @@ int programs::train_main(int argc, char** argv) {
       .show_default();
   cli.add("--resume", o.resume, "continue the run in DIR from DIR/checkpoint.json");
   cli.add("--out", o.out, "output directory (default: the --resume directory)");
-  cli.add("--scenario", o.common.scenario, "paper (spec §4) or reference (spec §4b)")
-      .one_of({"paper", "reference"})
-      .show_default();
-  add_simulator_options(cli, o.common.sim, o.common.road);
+  add_scenario_option(cli, o.common);
+  add_simulator_options(cli, o.common);
   cli.add("--checkpoint-every", o.checkpoint_every, "updates between checkpoints")
       .range(1, 1000000)
       .show_default();
   cli.add("--max-iterations", o.common.max_iterations, "MPC iteration cap per solve")
       .range(1, 100000)
       .show_default();
-  cli.add("--preset", o.preset,
-          "learner: hlmpc (the default, docs/learning.md) or paper (spec §5 exactly: one "
-          "scenario, 13 one-sided unit perturbations of z, 100/100/100, Adam 3e-4)")
-      .one_of({"hlmpc", "paper"})
-      .show_default();
+  add_choice(cli, "--preset", o.preset,
+             "learner: hlmpc (the default, docs/learning.md) or paper (spec §5 exactly: one "
+             "scenario, 13 one-sided unit perturbations of z, 100/100/100, Adam 3e-4)");
   add_solver_option(cli, o.common);
   add_mpc_option(cli, o.common);
   // Overrides of the preset's values, for ablations.
@@ -492,15 +473,11 @@ int programs::train_main(int argc, char** argv) {
          "--scenarios-per-update", [&o](int v) { o.scenarios_per_update = v; },
          "average the gradient over this many scenarios (paper 1, hlmpc 8)")
       .range(1, 1000);
-  cli.add_function<std::string>(
-         "--estimator", [&o](const std::string& v) { o.estimator = v; },
-         "coordinate (Eq. 12, the paper) or antithetic (random direction pairs, hlmpc)")
-      .one_of({"coordinate", "antithetic"});
-  cli.add_function<std::string>(
-         "--perturb", [&o](const std::string& v) { o.perturb = v; },
-         "perturb the decision z (paper) or the network output (hlmpc: each entry's natural "
-         "scale)")
-      .one_of({"decision", "output"});
+  add_override(cli, "--estimator", o.estimator,
+               "coordinate (Eq. 12, the paper) or antithetic (random direction pairs, hlmpc)");
+  add_override(cli, "--perturb", o.perturb,
+               "perturb the decision z (paper) or the network output (hlmpc: each entry's "
+               "natural scale)");
   cli.add_function<int>(
          "--directions", [&o](int v) { o.directions = v; },
          "antithetic direction pairs per scenario (hlmpc 3)")
@@ -509,14 +486,12 @@ int programs::train_main(int argc, char** argv) {
          "--perturbation-std", [&o](double v) { o.perturbation_std = v; },
          "perturbation size: eps_j ~ N(0, std^2) (paper 1) or sigma of the directions (hlmpc 0.5)")
       .positive();
-  cli.add_function<std::string>(
-         "--rank-shaping", [&o](const std::string& v) { o.rank_shaping = v == "on"; },
-         "centred ranks of an update's rewards instead of the rewards: on (hlmpc) or off (paper)")
-      .one_of({"on", "off"});
-  cli.add_function<std::string>(
-         "--output-map", [&o](const std::string& v) { o.output_map = v; },
-         "paper (affine, absolute) or relative (hlmpc: from the gap and the ego lane, log weights)")
-      .one_of({"paper", "relative"});
+  add_override(cli, "--rank-shaping", o.rank_shaping_switch,
+               "centred ranks of an update's rewards instead of the rewards: on (hlmpc) or off "
+               "(paper)");
+  add_override(cli, "--output-map", o.output_map,
+               "paper (affine, absolute) or relative (hlmpc: from the gap and the ego lane, log "
+               "weights)");
   cli.add_function<double>(
          "--learning-rate", [&o](double v) { o.learning_rate = v; },
          "Adam's initial learning rate (paper 3e-4, hlmpc 1e-3)")
@@ -526,29 +501,28 @@ int programs::train_main(int argc, char** argv) {
          "learning rate x 0.96 every this many updates (paper 32, hlmpc 10)")
       .range(1, 1000000);
   cli.add_function<std::string>(
-         "--decision-period", [&o](const std::string& v) { o.decision_period = v; },
+         "--decision-period",
+         [&o](const std::string& v) {
+           o.decision_period = DecisionPeriod::parse(v, "--decision-period");
+         },
          "seconds between the policy's decisions during an episode, or once (z held from t = 0, "
          "the paper; docs/learning.md)")
       .check([](const std::string& v) {
         try {
-          parse_decision_period(v);
+          DecisionPeriod::parse(v, "--decision-period");
         } catch (const std::exception& e) {
           return std::string(e.what());
         }
         return std::string();
       });
-  cli.add_function<std::string>(
-         "--redecision-estimator", [&o](const std::string& v) { o.redecision_estimator = v; },
-         "re-deciding policies: output (noise on the network's output, a fresh direction at "
-         "every decision, through each decision's tape), output-held (one direction held over "
-         "the episode), parameter (one perturbation of the weights per rollout, ES style) or "
-         "branch (each pair perturbs one decision of the nominal rollout's)")
-      .one_of({"output", "output-held", "parameter", "branch"});
-  cli.add_function<std::string>(
-         "--speed-reference", [&o](const std::string& v) { o.speed_reference = v; },
-         "re-deciding policies: v_x,ref absolute (6 + 3 y m/s) or from the gap's speed at the "
-         "decision (gap: v^c + 3 y)")
-      .one_of({"absolute", "gap"});
+  add_override(cli, "--redecision-estimator", o.redecision_estimator,
+               "re-deciding policies: output (noise on the network's output, a fresh direction "
+               "at every decision, through each decision's tape), output-held (one direction held "
+               "over the episode), parameter (one perturbation of the weights per rollout, ES "
+               "style) or branch (each pair perturbs one decision of the nominal rollout's)");
+  add_override(cli, "--speed-reference", o.speed_reference,
+               "re-deciding policies: v_x,ref absolute (6 + 3 y m/s) or from the gap's speed at "
+               "the decision (gap: v^c + 3 y)");
   cli.add_function<double>(
          "--parameter-std", [&o](double v) { o.parameter_std = v; },
          "--redecision-estimator parameter: the noise on the weights (0.02)")
@@ -558,7 +532,13 @@ int programs::train_main(int argc, char** argv) {
                "the end (needs Python with matplotlib)");
   cli.footer("Example: hlmpc-train --method mpc-crl --seed 1 --out runs/crl --plot\n");
   if (const int exit_code = cli.parse(argc, argv); exit_code >= 0) return exit_code;
-  if (o.common.sim == "sumo") {
+  if (o.common.method == Method::he) {
+    std::cerr << "hlmpc-train: --method mpc-he has no policy to train (use mpc-crl, mpc-rl or "
+                 "mpc-se3-crl)\n";
+    return 2;
+  }
+  if (o.rank_shaping_switch) o.rank_shaping = *o.rank_shaping_switch == Switch::on;
+  if (o.common.sim == Simulator::sumo) {
     if (o.resume.empty()) {
       std::cerr << "hlmpc-train: --sim sumo fine-tunes a trained policy: give --resume DIR (a "
                    "finished run of hlmpc-train)\n";

@@ -13,6 +13,7 @@
 #include "hlmpc/closed_loop/decision.hpp"
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/mpc/tracking.hpp"
+#include "hlmpc/plant/plant.hpp"
 #include "hlmpc/scenario/scenario_concept.hpp"
 
 namespace hlmpc {
@@ -64,14 +65,15 @@ MpcSettings<M> mpc_settings_for(const typename Sc::Settings& scenario, MpcSettin
   return base;
 }
 
-/// A scenario that moves the ego itself: `step_ego(model, x, u, dt)` returns the ego's next state
-/// in the scenario's frame. The runner uses it instead of `model.step` where a scenario has it:
-/// a scenario on a curved road integrates the model in its world frame, and one backed by an
-/// external simulator places the ego there.
+/// A scenario that moves the ego itself: `move_ego(x, step_in_world)` returns the ego's next
+/// state in the scenario's frame, where `step_in_world(state)` steps the car (the plant) from a
+/// state in the world frame. The runner uses it where a scenario has it: a scenario on a curved
+/// road integrates the car in its world frame, and one backed by an external simulator places
+/// the ego there.
 template <class Sc, class M>
-concept StepsEgo = VehicleModel<M> &&
-    requires(Sc& s, const M& model, const State<M>& x, const Input<M>& u, double dt) {
-  { s.step_ego(model, x, u, dt) } -> std::convertible_to<State<M>>;
+concept StepsEgo = VehicleModel<M> && requires(Sc& s, const State<M>& x,
+                                               State<M> (*step_in_world)(const State<M>&)) {
+  { s.move_ego(x, step_in_world) } -> std::convertible_to<State<M>>;
 };
 
 /// Options of one episode.
@@ -88,6 +90,9 @@ struct EpisodeOptions {
   /// stage; true, the goal moving on at its current velocity (a constant-velocity prediction
   /// of the gap, MpcInstance::goal_velocity).
   bool moving_goal = false;
+  /// The car that executes the MPC's commands (docs/plant.md); the ideal plant is the MPC's own
+  /// model, stepped with each command at once (the paper's world).
+  PlantSettings plant = PlantSettings::ideal();
 };
 
 /// One step of a recorded episode: the state at `time`, what was applied from it, and the scene.
@@ -134,7 +139,8 @@ concept DecisionFunction = VehicleModel<M> && requires(F& f, const Observation& 
 /// step at a time: what run_episode does, for callers that take the decisions themselves (a
 /// step-wise environment for RL). At every step the MPC is solved from the measured state with
 /// the goal from the scenario and the tracking term of the last decision, the controller's
-/// input is applied to the plant (the problem's own model), the traffic advances, and the ego
+/// input is applied to the plant (EpisodeOptions::plant; the ideal plant is the problem's own
+/// model), the traffic advances, and the ego
 /// body is checked. It ends on `merged` or at the time limit; a contact does not end it but
 /// makes the outcome a collision. The controller's warm start survives a decision.
 ///
@@ -152,7 +158,10 @@ class EpisodeStepper {
   /// Starts the episode (resets the controller). Throws hlmpc::invalid_argument when the MPC's
   /// road bounds are not the scenario's or the decision period is not positive.
   EpisodeStepper(Sc& scenario, MpcController<S>& controller, const EpisodeOptions& options = {})
-      : scenario_(scenario), controller_(controller), options_(options) {
+      : scenario_(scenario),
+        controller_(controller),
+        options_(options),
+        plant_(controller.problem().model(), options.plant, controller.problem().settings().dt) {
     validate_decision_period(options.decision_period);
     const MpcSettings<Model>& set = controller.problem().settings();
     const Eigen::Vector2d bounds = scenario.lateral_bounds();
@@ -217,9 +226,10 @@ class EpisodeStepper {
     }
     State<Model> next;
     if constexpr (StepsEgo<Sc, Model>) {
-      next = scenario_.step_ego(problem.model(), in_.x0, step.u, dt);
+      next = scenario_.move_ego(
+          in_.x0, [&](const State<Model>& world) { return plant_.step(world, step.u); });
     } else {
-      next = problem.model().step(in_.x0, step.u, dt);
+      next = plant_.step(in_.x0, step.u);
     }
     ++ep_.steps;
     if (!next.allFinite()) {
@@ -272,6 +282,7 @@ class EpisodeStepper {
   Sc& scenario_;
   MpcController<S>& controller_;
   EpisodeOptions options_;
+  Plant<Model> plant_;
   Episode<Model> ep_;
   MpcInstance<Model> in_;
   int max_steps_ = 0;

@@ -17,6 +17,7 @@
 #include "hlmpc/learning/adam.hpp"
 #include "hlmpc/learning/curriculum.hpp"
 #include "hlmpc/learning/finite_difference.hpp"
+#include "hlmpc/core/name_table.hpp"
 #include "hlmpc/learning/policy.hpp"
 
 namespace hlmpc {
@@ -58,6 +59,25 @@ enum class RedecisionEstimator {
   /// unbiased for the sum over decisions, without the other decisions' noise in it.
   branch
 };
+
+/// The estimators' names: "coordinate" and "antithetic".
+constexpr NameTable<GradientEstimator, 2> name_table(std::type_identity<GradientEstimator>) {
+  return {{{{GradientEstimator::coordinate, "coordinate"},
+            {GradientEstimator::antithetic, "antithetic"}}}};
+}
+
+/// The perturbation spaces' names: "decision" and "output".
+constexpr NameTable<PerturbationSpace, 2> name_table(std::type_identity<PerturbationSpace>) {
+  return {{{{PerturbationSpace::decision, "decision"}, {PerturbationSpace::output, "output"}}}};
+}
+
+/// The re-deciding estimators' names: "output", "output-held", "parameter" and "branch".
+constexpr NameTable<RedecisionEstimator, 4> name_table(std::type_identity<RedecisionEstimator>) {
+  return {{{{RedecisionEstimator::output, "output"},
+            {RedecisionEstimator::output_held, "output-held"},
+            {RedecisionEstimator::parameter, "parameter"},
+            {RedecisionEstimator::branch, "branch"}}}};
+}
 
 /// Options of the trainer. The defaults are the paper's update (`paper()`); `hlmpc_default()` is
 /// the stronger learner that hlmpc-train uses by default (docs/learning.md, docs/results.md).

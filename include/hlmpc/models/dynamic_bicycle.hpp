@@ -91,6 +91,16 @@ class DynamicBicycle {
   Eigen::Matrix<T, nx, 1> step(const Eigen::Matrix<T, nx, 1>& x, const Eigen::Matrix<T, nu, 1>& u,
                                double dt) const {
     if (integrator_ == Integrator::rk4) return rk4_step(x, u, dt);
+    return stable_step(x, u, dt, p_.kf, p_.kr);
+  }
+
+  /// Ge et al.'s discrete step with the cornering stiffnesses `kf`, `kr` [N/rad, negative] in
+  /// place of the parameters' (the same arithmetic as step() when they are the parameters'): a
+  /// plant whose tyres saturate steps with their secant stiffnesses (plant/tyres.hpp).
+  template <class T>
+  Eigen::Matrix<T, nx, 1> stable_step(const Eigen::Matrix<T, nx, 1>& x,
+                                      const Eigen::Matrix<T, nu, 1>& u, double dt, double kf,
+                                      double kr) const {
     using std::cos;
     using std::sin;
     const T& phi = x(2);
@@ -99,17 +109,17 @@ class DynamicBicycle {
     const T& omega = x(5);
     const T& a = u(0);
     const T& delta = u(1);
-    const double lk = p_.lf * p_.kf - p_.lr * p_.kr;
-    const double lq = p_.lf * p_.lf * p_.kf + p_.lr * p_.lr * p_.kr;
+    const double lk = p_.lf * kf - p_.lr * kr;
+    const double lq = p_.lf * p_.lf * kf + p_.lr * p_.lr * kr;
     Eigen::Matrix<T, nx, 1> next;
     next(0) = x(0) + (vx * cos(phi) - vy * sin(phi)) * dt;
     next(1) = x(1) + (vx * sin(phi) + vy * cos(phi)) * dt;
     next(2) = phi + omega * dt;
     next(3) = vx + a * dt;
-    next(4) = (p_.mass * vx * vy + dt * lk * omega - dt * p_.kf * delta * vx -
+    next(4) = (p_.mass * vx * vy + dt * lk * omega - dt * kf * delta * vx -
                dt * p_.mass * vx * vx * omega) /
-              (p_.mass * vx - dt * (p_.kf + p_.kr));
-    next(5) = (p_.yaw_inertia * vx * omega + dt * lk * vy - dt * p_.lf * p_.kf * delta * vx) /
+              (p_.mass * vx - dt * (kf + kr));
+    next(5) = (p_.yaw_inertia * vx * omega + dt * lk * vy - dt * p_.lf * kf * delta * vx) /
               (p_.yaw_inertia * vx - dt * lq);
     return next;
   }

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/core/name_table.hpp"
 #include "hlmpc/mpc/settings.hpp"
 
 namespace hlmpc {
@@ -37,17 +38,19 @@ inline constexpr double passenger_car_steering_rate = 0.5;
 /// then costs 25, what 2-9 mm of lateral error cost at the learned peak weights (docs/mpc.md).
 inline constexpr double passenger_car_steering_rate_weight = 1e4;
 
+/// The names of the actuations: "paper" and "rate-limited".
+constexpr NameTable<Actuation, 2> name_table(std::type_identity<Actuation>) {
+  return {{{{Actuation::paper, "paper"}, {Actuation::rate_limited, "rate-limited"}}}};
+}
+
 /// The name of an actuation: "paper" or "rate-limited".
-inline std::string_view to_string(Actuation a) {
-  return a == Actuation::paper ? "paper" : "rate-limited";
+constexpr std::string_view to_string(Actuation a) {
+  return name_of(a);
 }
 
 /// Parses "paper" or "rate-limited"; throws hlmpc::invalid_argument naming `field` and the value.
-inline Actuation actuation_from_name(const std::string& name, const char* field = "mpc") {
-  if (name == "paper") return Actuation::paper;
-  if (name == "rate-limited") return Actuation::rate_limited;
-  throw invalid_argument(std::string(field) + " = \"" + name +
-                         "\": expected \"paper\" or \"rate-limited\"");
+inline Actuation actuation_from_name(std::string_view name, std::string_view field = "mpc") {
+  return from_string<Actuation>(name, field);
 }
 
 /// `settings` with the input-rate bounds and the steering rate's weight of actuation `a` (inputs

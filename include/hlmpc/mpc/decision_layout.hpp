@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "hlmpc/core/exceptions.hpp"
+#include "hlmpc/core/name_table.hpp"
 #include "hlmpc/mpc/settings.hpp"
 #include "hlmpc/mpc/tracking.hpp"
 
@@ -20,9 +21,14 @@ enum class LayoutKind {
   se3         ///< the 4-entry (p_x, p_y, phi, t_tra) of the SE(3) baseline (Se3Layout)
 };
 
-/// Name of a layout kind ("augmented", "se3").
+/// The layouts' names: "augmented" and "se3".
+constexpr NameTable<LayoutKind, 2> name_table(std::type_identity<LayoutKind>) {
+  return {{{{LayoutKind::augmented, "augmented"}, {LayoutKind::se3, "se3"}}}};
+}
+
+/// The name of a layout: "augmented" or "se3".
 constexpr std::string_view to_string(LayoutKind k) {
-  return k == LayoutKind::augmented ? "augmented" : "se3";
+  return name_of(k);
 }
 
 /// Size of z for a layout kind (13 or 4).

@@ -153,21 +153,29 @@ class SumoLaneChangeScenario {
     return centreline().to_world({x + shift_, y, heading});
   }
 
-  /// Steps the ego: the model integrates in the world frame (so the road's curvature acts on it),
-  /// the result goes back to the scenario frame, and the ego is placed in SUMO there.
+  /// Steps the ego with the model, one step of dt under `u` (move_ego).
   template <VehicleModel M>
   State<M> step_ego(const M& model, const State<M>& x, const Input<M>& u, double dt) {
-    static_assert(M::nx >= 3, "the ego's states 0..2 must be (p_x, p_y, phi)");
+    return move_ego(x, [&](const State<M>& world) { return model.step(world, u, dt); });
+  }
+
+  /// Moves the ego one step: `step_in_world(state)` integrates the car in the world frame (so
+  /// the road's curvature acts on it; the closed loop passes its plant), the result goes back
+  /// to the scenario frame, and the ego is placed in SUMO there.
+  template <class StateVector, class StepInWorld>
+  StateVector move_ego(const StateVector& x, StepInWorld&& step_in_world) {
+    static_assert(StateVector::RowsAtCompileTime >= 3,
+                  "the ego's states 0..2 must be (p_x, p_y, phi)");
     start();
     const WorldPose w = to_world(x(0), x(1), x(2));
-    State<M> world_state = x;
+    StateVector world_state = x;
     world_state(0) = w.x;
     world_state(1) = w.y;
     world_state(2) = w.heading;
-    const State<M> next_world = model.step(world_state, u, dt);
+    const StateVector next_world = step_in_world(world_state);
     if (!next_world.allFinite()) return next_world;  // the runner stops on it
     const FramePose f = centreline().to_frame({next_world(0), next_world(1), next_world(2)});
-    State<M> next = next_world;
+    StateVector next = next_world;
     next(0) = f.s - shift_;
     next(1) = f.d;
     next(2) = x(2) + std::remainder(f.heading - x(2), 2 * std::numbers::pi);  // no jump at pi

@@ -1,0 +1,196 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hlmpc/hlmpc.hpp"
+#include "programs/solvers.hpp"
+
+namespace plant_tests {
+
+using Car = hlmpc::DynamicBicycle;
+constexpr double dt = 0.1;
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+std::string message_of(auto&& f) {
+  try {
+    f();
+  } catch (const hlmpc::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The executed values of a channel under `commands`, one per sub-step of h.
+std::vector<double> run_channel(const hlmpc::ActuatorChannel& c, double h,
+                                const std::vector<double>& commands) {
+  hlmpc::ActuatorChannelState s;
+  s.reset(c, h, 0.0);
+  std::vector<double> out;
+  for (double u : commands) out.push_back(s.step(u));
+  return out;
+}
+
+
+TEST_CASE("plant: no delay, no lag, infinite limits and linear tyres is the ideal plant, bit for "
+          "bit") {
+  hlmpc::PlantSettings transparent;
+  transparent.acceleration = {0.0, 0.0, inf, -inf, inf};
+  transparent.steering = {0.0, 0.0, inf, -inf, inf};
+  transparent.friction = inf;
+  transparent.substeps = 7;  // irrelevant while nothing acts
+  const Car car;
+  hlmpc::Plant<Car> plant(car, transparent, dt);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> accel(-6, 3), steer(-0.6, 0.6);
+  hlmpc::State<Car> x, y;
+  x << 0, -2.5, 0, 5, 0, 0;
+  y = x;
+  for (int k = 0; k < 300; ++k) {
+    const hlmpc::Input<Car> u(accel(rng), steer(rng));
+    x = plant.step(x, u);
+    y = car.step(y, u, dt);
+    REQUIRE((x.array() == y.array()).all());
+    CHECK((plant.executed().array() == u.array()).all());
+  }
+}
+
+TEST_CASE("plant: an episode with an explicitly transparent plant equals the default episode") {
+  hlmpc::LaneChangeScenario a(hlmpc::LaneChangeSettings::curriculum(3), 11);
+  hlmpc::LaneChangeScenario b(hlmpc::LaneChangeSettings::curriculum(3), 11);
+  const hlmpc::MpcProblem<Car> problem(
+      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(
+                 hlmpc::LaneChangeSettings::curriculum(3)));
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> c1(solver), c2(solver);
+  hlmpc::HumanExpert expert;
+  const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(
+      expert.decide(hlmpc::observe(a, a.ego_start())), problem.settings());
+  hlmpc::EpisodeOptions explicit_ideal;
+  explicit_ideal.plant.substeps = 3;
+  const auto e1 = hlmpc::run_episode(a, c1, tracking);
+  const auto e2 = hlmpc::run_episode(b, c2, tracking, explicit_ideal);
+  CHECK(e1.outcome == e2.outcome);
+  CHECK(e1.steps == e2.steps);
+  CHECK((e1.final_state.array() == e2.final_state.array()).all());
+}
+
+TEST_CASE("actuator channel: dead time, lag, rate and value limits") {
+  const double h = 0.01;
+  const std::vector<double> step_command(100, 1.0);
+  SUBCASE("the dead time holds the command back by whole sub-steps") {
+    const auto out = run_channel({0.1, 0.0, inf, -inf, inf}, h, step_command);
+    for (int i = 0; i < 10; ++i) CHECK(out[i] == 0.0);
+    for (int i = 10; i < 100; ++i) CHECK(out[i] == 1.0);
+  }
+  SUBCASE("the first-order lag reaches 1 - 1/e after one time constant") {
+    const auto out = run_channel({0.0, 0.1, inf, -inf, inf}, h, step_command);
+    CHECK(out[9] == doctest::Approx(1.0 - std::exp(-1.0)).epsilon(1e-12));
+    CHECK(out[99] == doctest::Approx(1.0 - std::exp(-10.0)).epsilon(1e-12));
+  }
+  SUBCASE("the rate limit bounds the change per second") {
+    const auto out = run_channel({0.0, 0.0, 0.4, -inf, inf}, h, step_command);
+    CHECK(out[0] == doctest::Approx(0.004));
+    CHECK(out[49] == doctest::Approx(0.2));
+    for (std::size_t i = 1; i < out.size(); ++i) CHECK(out[i] - out[i - 1] <= 0.004 + 1e-15);
+  }
+  SUBCASE("the value limits clip") {
+    const auto out = run_channel({0.0, 0.0, inf, -0.6, 0.6}, h, step_command);
+    CHECK(out.back() == 0.6);
+  }
+}
+
+TEST_CASE("plant: on a skid pad the lateral acceleration levels off at about mu g") {
+  // A steady circle at rising speed: delta 0.1 rad, v_x from 5 to 30 m/s at 0.5 m/s^2. With
+  // linear tyres the car would corner at over 2 g by the end.
+  const double mu = 0.9;
+  hlmpc::PlantSettings tyres;
+  tyres.friction = mu;
+  const Car car;
+  auto peak_lateral = [&](const hlmpc::PlantSettings& settings, double& late_mean) {
+    hlmpc::Plant<Car> plant(car, settings, dt);
+    hlmpc::State<Car> x;
+    x << 0, 0, 0, 5, 0, 0;
+    const hlmpc::Input<Car> u(0.5, 0.1);
+    double peak = 0, late_sum = 0;
+    int late = 0;
+    while (x(3) < 30) {
+      const hlmpc::State<Car> next = plant.step(x, u);
+      REQUIRE(next.allFinite());
+      const double lateral = next(3) * next(5) + (next(4) - x(4)) / dt;
+      peak = std::max(peak, lateral);
+      if (next(3) > 25) {
+        late_sum += lateral;
+        ++late;
+      }
+      x = next;
+    }
+    late_mean = late_sum / late;
+    return peak;
+  };
+  double late_linear = 0, late_saturating = 0;
+  const double linear = peak_lateral(hlmpc::PlantSettings::ideal(), late_linear);
+  const double saturating = peak_lateral(tyres, late_saturating);
+  const double limit = mu * hlmpc::standard_gravity;
+  CHECK(linear > 2 * limit);
+  CHECK(saturating <= 1.02 * limit);
+  CHECK(late_saturating >= 0.9 * limit);  // levelled off near the limit, not fallen away
+}
+
+TEST_CASE("plant: a passenger car's plant keeps its steering within its rate and angle") {
+  const Car car;
+  hlmpc::Plant<Car> plant(car, hlmpc::PlantSettings::passenger_car(), dt);
+  hlmpc::State<Car> x;
+  x << 0, -2.5, 0, 6, 0, 0;
+  double previous = 0;
+  for (int k = 0; k < 60; ++k) {
+    const hlmpc::Input<Car> command(k % 20 < 10 ? 3.0 : -6.0, k % 10 < 5 ? 0.6 : -0.6);
+    x = plant.step(x, command);
+    REQUIRE(x.allFinite());
+    const double steer = plant.executed()(1);
+    CHECK(std::abs(steer - previous) <= 0.4 * dt + 1e-12);
+    CHECK(std::abs(steer) <= 0.6);
+    previous = steer;
+  }
+}
+
+TEST_CASE("plant: bad settings are refused with a message that names them") {
+  const Car car;
+  auto refused = [&](hlmpc::PlantSettings s) {
+    return message_of([&] { hlmpc::Plant<Car>(car, s, dt); });
+  };
+  hlmpc::PlantSettings s = hlmpc::PlantSettings::passenger_car();
+  s.steering.dead_time = -0.1;
+  CHECK(refused(s).find("plant.steering.dead_time = -0.1") == 0);
+  s = hlmpc::PlantSettings::passenger_car();
+  s.acceleration.time_constant = NAN;
+  CHECK(refused(s).find("plant.acceleration.time_constant") == 0);
+  s = hlmpc::PlantSettings::passenger_car();
+  s.steering.rate_limit = 0;
+  CHECK(refused(s).find("plant.steering.rate_limit") == 0);
+  s = hlmpc::PlantSettings::passenger_car();
+  s.steering.upper = -1;
+  CHECK(refused(s).find("plant.steering.upper") == 0);
+  s = hlmpc::PlantSettings::passenger_car();
+  s.friction = 0;
+  CHECK(refused(s).find("plant.friction = 0") == 0);
+  s = hlmpc::PlantSettings::passenger_car();
+  s.substeps = 0;
+  CHECK(refused(s).find("plant.substeps = 0") == 0);
+  CHECK(message_of([&] { hlmpc::Plant<Car>(car, hlmpc::PlantSettings::ideal(), 0.0); })
+            .find("dt = 0") == 0);
+  // The kinematic bicycle has no tyres to saturate.
+  CHECK(message_of([] {
+          hlmpc::Plant<hlmpc::KinematicBicycle>(hlmpc::KinematicBicycle{},
+                                                hlmpc::PlantSettings::passenger_car(), dt);
+        }).find("plant.friction") == 0);
+  hlmpc::PlantSettings kinematic = hlmpc::PlantSettings::passenger_car();
+  kinematic.friction = inf;
+  CHECK_NOTHROW(hlmpc::Plant<hlmpc::KinematicBicycle>(hlmpc::KinematicBicycle{}, kinematic, dt));
+}
+
+}  // namespace plant_tests
