@@ -190,8 +190,9 @@ class LaneChangeEnv {
  public:
   LaneChangeEnv(const std::string& scenario, int curriculum,
                 const std::optional<std::string>& solver, const std::string& layout,
-                const std::string& mpc, const std::string& goal)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)),
+                const std::string& mpc, const std::string& goal, const std::string& plant)
+      : options_(
+            common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal, plant)),
         layout_(hlmpc::from_string<hlmpc::LayoutKind>(layout, "layout")) {}
 
   py::array_t<double> reset(std::uint64_t seed) {
@@ -288,17 +289,18 @@ class DecisionEnv {
  public:
   DecisionEnv(const std::string& scenario, int curriculum, const py::object& decision_period,
               const std::optional<std::string>& solver, const std::string& layout,
-              const std::string& mpc, const std::string& goal)
-      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal)) {
+              const std::string& mpc, const std::string& goal, const std::string& plant)
+      : options_(common_options("mpc-he", scenario, curriculum, solver, std::nullopt, mpc, goal,
+                                plant)) {
     hlmpc::DecisionEnvironmentOptions eo;
     eo.layout = hlmpc::from_string<hlmpc::LayoutKind>(layout, "layout");
     eo.decision_period = py::isinstance<py::str>(decision_period)
-                             ? programs::DecisionPeriod::parse(
-                                   decision_period.cast<std::string>(), "decision_period")
+                             ? programs::DecisionPeriod::parse(decision_period.cast<std::string>(),
+                                                               "decision_period")
                                    .seconds
                              : decision_period.cast<double>();
     eo.collision_weight = curriculum == 3 ? 2.0 : 1.0;
-    eo.episode.moving_goal = programs::moving_goal_for(options_);
+    programs::set_world(options_, eo.episode);
     options_env_ = eo;
     env_ = programs::make_decision_environment(options_, eo);
   }
@@ -428,8 +430,8 @@ hlmpc::PolicyFile new_policy(const std::string& layout, std::uint64_t seed,
   const auto np = policy.network().parameters().size();
   // The goal it is trained for travels with the file, as hlmpc-train's do, so that hlmpc-eval's
   // --goal policy evaluates it with that goal.
-  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np), nlohmann::json{{"goal", hlmpc::name_of(trained_goal)}},
-                           false};
+  return hlmpc::PolicyFile{std::move(policy), hlmpc::Adam(np),
+                           nlohmann::json{{"goal", hlmpc::name_of(trained_goal)}}, false};
 }
 
 }  // namespace
@@ -480,13 +482,16 @@ PYBIND11_MODULE(hlmpc, m) {
                             "initial observation, rollout(z) runs the closed loop with decision "
                             "z, rollouts(zs, seeds) runs many in C++ threads (GIL released).")
       .def(py::init<const std::string&, int, const std::optional<std::string>&, const std::string&,
-                    const std::string&, const std::string&>(),
+                    const std::string&, const std::string&, const std::string&>(),
            py::arg("scenario") = "paper", py::arg("curriculum") = 3, py::arg("solver") = py::none(),
            py::arg("layout") = "augmented", py::arg("mpc") = "policy", py::arg("goal") = "policy",
+           py::arg("plant") = "policy",
            "scenario: paper or reference; curriculum 1-3; solver: active-set (default) or "
            "structured; layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, "
            "rate-limited, or policy (the programs' default for MPC-HE); goal: static (the "
-           "paper's), moving (docs/mpc.md) or policy (moving, the programs' default for MPC-HE).")
+           "paper's), moving (docs/mpc.md) or policy (moving, the programs' default for MPC-HE); "
+           "plant: ideal, passenger-car (docs/plant.md) or policy (ideal, the programs' "
+           "default).")
       .def("reset", &LaneChangeEnv::reset, py::arg("seed"),
            "Draws the scenario of `seed` (hlmpc-eval's trial i uses trial_seed(seed, i)); "
            "returns the initial observation (10,).")
@@ -512,15 +517,18 @@ PYBIND11_MODULE(hlmpc, m) {
       "info['outcome'] is success, collision or timeout when it ends. A policy's decide(obs[:10], "
       "obs[10]) at every step gives the episode hlmpc-eval runs (docs/python.md).")
       .def(py::init<const std::string&, int, const py::object&, const std::optional<std::string>&,
-                    const std::string&, const std::string&, const std::string&>(),
+                    const std::string&, const std::string&, const std::string&,
+                    const std::string&>(),
            py::arg("scenario") = "paper", py::arg("curriculum") = 3,
            py::arg("decision_period") = 0.5, py::arg("solver") = py::none(),
            py::arg("layout") = "augmented", py::arg("mpc") = "policy", py::arg("goal") = "policy",
+           py::arg("plant") = "policy",
            "scenario: paper or reference; curriculum 1-3 (c_c of R_LC: 2 in 3, else 1); "
            "decision_period: seconds or 'once'; solver: active-set (default) or structured; "
            "layout: augmented (|z| = 13) or se3 (|z| = 4); mpc: paper, rate-limited, or policy "
            "(the programs' default for MPC-HE); goal: static (the paper's), moving (docs/mpc.md) "
-           "or policy (moving, the programs' default for MPC-HE).")
+           "or policy (moving, the programs' default for MPC-HE); plant: ideal, passenger-car "
+           "(docs/plant.md) or policy (ideal, the programs' default).")
       .def("reset", &DecisionEnv::reset, py::kw_only(), py::arg("seed"),
            "Starts the episode of scenario seed `seed` (hlmpc-eval's trial i plays "
            "trial_seed(seed, i)); returns (obs, info).")
@@ -599,7 +607,8 @@ PYBIND11_MODULE(hlmpc, m) {
   m.def("new_policy", &new_policy, py::arg("layout") = "augmented", py::arg("seed") = 1,
         py::arg("hidden") = std::vector<int>{128, 128, 128, 128},
         py::arg("output_map") = "relative", py::arg("scenario") = "paper",
-        py::arg("decision_period") = "once", py::arg("goal") = std::string(hlmpc::name_of(programs::default_goal)),
+        py::arg("decision_period") = "once",
+        py::arg("goal") = std::string(hlmpc::name_of(programs::default_goal)),
         "A freshly initialised policy as hlmpc-train starts one: the observation normalisation "
         "of the three curricula, the output map (relative: hlmpc's; paper: the affine one), "
         "PyTorch-style initialisation from `seed`; decision_period (seconds, or 'once') makes "

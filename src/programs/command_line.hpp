@@ -103,8 +103,8 @@ CommandLineOption add_choice_or_policy(CommandLine& cli, const std::string& name
   names.emplace_back(from_policy_name);
   return cli
       .add_function<std::string>(
-          name,
-          [&value, name](const std::string& v) { value = choice_or_policy<E>(v, name); }, help)
+          name, [&value, name](const std::string& v) { value = choice_or_policy<E>(v, name); },
+          help)
       .one_of(names)
       .default_text(std::string(name_or_policy(value)));
 }

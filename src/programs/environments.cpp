@@ -65,8 +65,7 @@ FixedDecisionRollout roll_out_fixed_decision(const CommonOptions& o, hlmpc::Layo
     const hlmpc::Observation obs = hlmpc::observe(sc, sc.ego_start());
     hlmpc::EpisodeOptions eo;
     eo.record = record;
-    eo.moving_goal = moving_goal_for(o);
-    eo.plant = hlmpc::PlantSettings::of(plant_for(o));
+    set_world(o, eo);
     FixedDecisionRollout r;
     r.episode = with_solver(o, problem, [&](auto& solver) {
       hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);

@@ -99,8 +99,7 @@ int programs::episode_main(int argc, char** argv) {
       std::vector<std::pair<double, Eigen::VectorXd>> decisions;  // (time, z) of each decision
       hlmpc::EpisodeOptions eo;
       eo.record = true;
-      eo.moving_goal = moving_goal_for(o);
-      eo.plant = hlmpc::PlantSettings::of(plant_for(o));
+      set_world(o, eo);
       const hlmpc::Episode<Car> ep = with_solver(o, problem, [&](auto& solver) {
         hlmpc::MpcController<std::decay_t<decltype(solver)>> controller(solver);
         return with_decision_source(o, problem.settings(), [&](const auto& d) {

@@ -85,6 +85,13 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
       ev.steering_rate_quantile(0.5), ev.steering_rate_quantile(0.99),
       ev.steering_rate_quantile(1.0), ev.jerk_quantile(0.99), ev.steering_reversals(),
       ev.trials.empty() ? 0.0 : double(ev.steering_reversals()) / ev.trials.size());
+  std::printf(
+      "ego: lateral acceleration p50/p99/max %.2f/%.2f/%.2f m/s^2, deceleration p99 %.2f m/s^2, "
+      "%.2f s per trial braking harder than %.0f m/s^2, time to merge p50/p90 %.2f/%.2f s\n",
+      ev.lateral_acceleration_quantile(0.5), ev.lateral_acceleration_quantile(0.99),
+      ev.lateral_acceleration_quantile(1.0), ev.deceleration_quantile(0.99),
+      ev.hard_braking_time_per_trial(), hlmpc::hard_braking, ev.time_to_merge_quantile(0.5),
+      ev.time_to_merge_quantile(0.9));
 }
 
 }  // namespace programs::eval_program

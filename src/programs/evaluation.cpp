@@ -73,6 +73,16 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
                   {"steering_reversals", ev.steering_reversals()},
                   {"steering_reversals_per_trial",
                    ev.trials.empty() ? 0.0 : double(ev.steering_reversals()) / ev.trials.size()}};
+  // What the lane change cost the ego, from the car's motion (docs/scenario.md).
+  j["ego"] = {{"lateral_acceleration_m_s2",
+               {{"p50", ev.lateral_acceleration_quantile(0.5)},
+                {"p99", ev.lateral_acceleration_quantile(0.99)},
+                {"max", ev.lateral_acceleration_quantile(1.0)}}},
+              {"deceleration_m_s2",
+               {{"p99", ev.deceleration_quantile(0.99)}, {"max", ev.deceleration_quantile(1.0)}}},
+              {"hard_braking_s_per_trial", ev.hard_braking_time_per_trial()},
+              {"time_to_merge_s",
+               {{"p50", ev.time_to_merge_quantile(0.5)}, {"p90", ev.time_to_merge_quantile(0.9)}}}};
   j["steps"] = ev.steps();
   j["fallback_steps"] = ev.fallback_steps();
   j["max_iterations"] = r.common.max_iterations;

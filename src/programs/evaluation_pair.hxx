@@ -31,8 +31,7 @@ hlmpc::Evaluation evaluate_pair(const EvaluationRequest& r,
   eo.seed = r.seed;
   eo.threads = threads_for(r.common.sim, r.threads);
   if (r.progress) eo.progress = r.progress;
-  eo.episode.moving_goal = moving_goal_for(r.common);
-  eo.episode.plant = hlmpc::PlantSettings::of(plant_for(r.common));
+  set_world(r.common, eo.episode);
   return with_decision_source(r.common, problem.settings(), [&](const auto& decisions) {
     eo.episode.decision_period = decision_period_for(r.common, decisions);
     return hlmpc::evaluate<Sc>(settings, solver, decisions, eo);

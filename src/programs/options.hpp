@@ -88,6 +88,15 @@ inline bool moving_goal_for(const CommonOptions& o) {
 /// training record). Defined in policies.cpp.
 hlmpc::PlantKind plant_for(const CommonOptions& o);
 
+/// The world the options' episodes run in, set on `episode`: the MPC's goal and the plant
+/// (goal_for, plant_for), with the MPC predicting over the plant's dead time (docs/plant.md;
+/// nothing changes with the ideal plant, which has none).
+inline void set_world(const CommonOptions& o, hlmpc::EpisodeOptions& episode) {
+  episode.moving_goal = moving_goal_for(o);
+  episode.plant = hlmpc::PlantSettings::of(plant_for(o));
+  episode.predict_dead_time = true;
+}
+
 /// The actuation the options run the MPC with (--mpc; "policy" reads the policy file's training
 /// record). Defined in policies.cpp.
 hlmpc::Actuation actuation_for(const CommonOptions& o);
@@ -160,7 +169,8 @@ int with_scenario(const CommonOptions& o, F&& f) {
     }
 #if HLMPC_HAVE_SUMO
     auto settings = hlmpc::SumoLaneChangeSettings::curriculum(o.curriculum);
-    settings.network.road = o.road == Road::ring ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
+    settings.network.road =
+        o.road == Road::ring ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
     return f(static_cast<hlmpc::SumoLaneChangeScenario*>(nullptr), settings);
 #else
     throw std::invalid_argument(

@@ -66,8 +66,7 @@ constexpr hlmpc::NameTable<Goal, 2> name_table(std::type_identity<Goal>) {
 /// The learner's preset (hlmpc/learning/presets.hpp): the best measured, or spec §5 exactly.
 enum class LearnerPresetName { hlmpc, paper };
 
-constexpr hlmpc::NameTable<LearnerPresetName, 2> name_table(
-    std::type_identity<LearnerPresetName>) {
+constexpr hlmpc::NameTable<LearnerPresetName, 2> name_table(std::type_identity<LearnerPresetName>) {
   return {{{{LearnerPresetName::hlmpc, "hlmpc"}, {LearnerPresetName::paper, "paper"}}}};
 }
 
@@ -105,8 +104,8 @@ std::optional<E> choice_or_policy(std::string_view text, std::string_view field)
   if (text == from_policy_name) return std::nullopt;
   E value{};
   if (hlmpc::names_of<E>().find(text, value)) return value;
-  throw hlmpc::invalid_argument(std::string(field) + " = \"" + std::string(text) +
-                                "\": expected " + hlmpc::names_of<E>().allowed(from_policy_name));
+  throw hlmpc::invalid_argument(std::string(field) + " = \"" + std::string(text) + "\": expected " +
+                                hlmpc::names_of<E>().allowed(from_policy_name));
 }
 
 /// The name of a choice that may be left to the policy ("policy" for nullopt).

@@ -102,6 +102,7 @@ int programs::search_main(int argc, char** argv) {
       hlmpc::EpisodeOptions episode;
       episode.moving_goal = o.common.goal.value_or(default_goal) == Goal::moving;
       episode.plant = hlmpc::PlantSettings::of(o.common.plant.value_or(default_plant));
+      episode.predict_dead_time = true;
       const auto results = with_solver(o.common, problem, [&](const auto& solver) {
         return hlmpc::search_decisions<hlmpc::AugmentedLayout, Sc>(
             settings, solver, hlmpc::OutputMap::relative(hlmpc::LayoutKind::augmented), o.search,

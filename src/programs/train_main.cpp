@@ -175,8 +175,8 @@ nlohmann::json training_json_fields(const TrainOptions& o, const hlmpc::LearnerP
           {"directions", t.directions},
           {"perturbation_std", t.perturbation_std},
           {"rank_shaping", t.rank_shaping},
-          {"output_map", hlmpc::name_of(p.relative_output_map ? OutputMapKind::relative
-                                                               : OutputMapKind::paper)},
+          {"output_map",
+           hlmpc::name_of(p.relative_output_map ? OutputMapKind::relative : OutputMapKind::paper)},
           {"learning_rate", p.adam.learning_rate},
           {"decay_every", p.adam.decay_every},
           {"scenario", hlmpc::name_of(o.common.scenario)},
@@ -292,10 +292,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     }
     // Keys recorded only where they differ from the paper: a checkpoint that has one this run
     // lacks is a mismatch too.
-    for (const auto& [key, fallback] :
-         {std::pair<const char*, const char*>{"goal", "static"},
-          {"speed_reference", "absolute"},
-          {"plant", "ideal"}}) {
+    for (const auto& [key, fallback] : {std::pair<const char*, const char*>{"goal", "static"},
+                                        {"speed_reference", "absolute"},
+                                        {"plant", "ideal"}}) {
       const std::string got = state->training.value(key, fallback);
       const std::string want = expected.value(key, fallback);
       if (got != want) {
@@ -360,6 +359,7 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
   to.threads = threads_for(o.common.sim, o.threads);
   to.episode.moving_goal = training_moving_goal(o);
   to.episode.plant = hlmpc::PlantSettings::of(training_plant(o));
+  to.episode.predict_dead_time = true;  // as set_world: the MPC knows the plant's dead time
 #if HLMPC_HAVE_MPI
   if (world && world->size() > 1) {
     if (state->policy.schedule().redecides()) {

@@ -30,7 +30,6 @@ std::string message_of(auto&& f) {
   return "";
 }
 
-
 TEST_CASE("name tables: every choice's names round-trip") {
   check_round_trip<hlmpc::Actuation>();
   check_round_trip<hlmpc::LayoutKind>();
@@ -66,15 +65,15 @@ TEST_CASE("run configuration: 'policy' leaves a choice to the policy file") {
   CHECK(programs::choice_or_policy<hlmpc::Actuation>("rate-limited", "--mpc") ==
         hlmpc::Actuation::rate_limited);
   CHECK(programs::name_or_policy(std::optional<programs::Goal>{}) == "policy");
-  CHECK(programs::name_or_policy(std::optional<programs::Goal>{programs::Goal::fixed}) ==
-        "static");
+  CHECK(programs::name_or_policy(std::optional<programs::Goal>{programs::Goal::fixed}) == "static");
   CHECK_FALSE(programs::decision_period_or_policy("policy", "p").has_value());
   CHECK_FALSE(programs::DecisionPeriod::parse("once", "p").redecides());
   CHECK(programs::DecisionPeriod::parse("0.5", "p").seconds == 0.5);
   for (const char* bad : {"0", "-1", "nan", "inf", "1s", ""}) {
     CAPTURE(bad);
-    CHECK(message_of([&] { programs::DecisionPeriod::parse(bad, "--decision-period"); })
-              .find("--decision-period") == 0);
+    CHECK(message_of([&] {
+            programs::DecisionPeriod::parse(bad, "--decision-period");
+          }).find("--decision-period") == 0);
   }
 }
 

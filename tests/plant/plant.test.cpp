@@ -35,9 +35,9 @@ std::vector<double> run_channel(const hlmpc::ActuatorChannel& c, double h,
   return out;
 }
 
-
-TEST_CASE("plant: no delay, no lag, infinite limits and linear tyres is the ideal plant, bit for "
-          "bit") {
+TEST_CASE(
+    "plant: no delay, no lag, infinite limits and linear tyres is the ideal plant, bit for "
+    "bit") {
   hlmpc::PlantSettings transparent;
   transparent.acceleration = {0.0, 0.0, inf, -inf, inf};
   transparent.steering = {0.0, 0.0, inf, -inf, inf};
@@ -62,9 +62,9 @@ TEST_CASE("plant: no delay, no lag, infinite limits and linear tyres is the idea
 TEST_CASE("plant: an episode with an explicitly transparent plant equals the default episode") {
   hlmpc::LaneChangeScenario a(hlmpc::LaneChangeSettings::curriculum(3), 11);
   hlmpc::LaneChangeScenario b(hlmpc::LaneChangeSettings::curriculum(3), 11);
-  const hlmpc::MpcProblem<Car> problem(
-      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(
-                 hlmpc::LaneChangeSettings::curriculum(3)));
+  const hlmpc::MpcProblem<Car> problem(Car{},
+                                       hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(
+                                           hlmpc::LaneChangeSettings::curriculum(3)));
   hlmpc::ActiveSetSolver<Car> solver(problem);
   hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> c1(solver), c2(solver);
   hlmpc::HumanExpert expert;
@@ -77,6 +77,92 @@ TEST_CASE("plant: an episode with an explicitly transparent plant equals the def
   CHECK(e1.outcome == e2.outcome);
   CHECK(e1.steps == e2.steps);
   CHECK((e1.final_state.array() == e2.final_state.array()).all());
+}
+
+TEST_CASE("plant: the MPC predicts over the dead time from the commands in flight") {
+  const auto scenario_settings = hlmpc::LaneChangeSettings::curriculum(3);
+  const hlmpc::MpcProblem<Car> problem(
+      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(
+                 scenario_settings,
+                 hlmpc::with_actuation(hlmpc::MpcSettings<Car>{}, hlmpc::Actuation::rate_limited)));
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::HumanExpert expert;
+  auto run = [&](const hlmpc::EpisodeOptions& options) {
+    hlmpc::LaneChangeScenario sc(scenario_settings, 5);
+    hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> controller(solver);
+    const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(
+        expert.decide(hlmpc::observe(sc, sc.ego_start())), problem.settings());
+    return hlmpc::run_episode(sc, controller, tracking, options);
+  };
+  hlmpc::EpisodeOptions options;
+  options.record = true;
+  SUBCASE("with the ideal plant, which has no dead time, nothing changes") {
+    const auto plain = run(options);
+    options.predict_dead_time = true;
+    const auto predicted = run(options);
+    CHECK(plain.steps == predicted.steps);
+    CHECK((plain.final_state.array() == predicted.final_state.array()).all());
+  }
+  SUBCASE("with a dead time of one step, the plan starts where the last command takes the car") {
+    options.plant.steering.dead_time = 0.1;
+    options.plant.acceleration.dead_time = 0.1;
+    options.predict_dead_time = true;
+    const auto ep = run(options);
+    REQUIRE(ep.log.size() > 10);
+    int checked = 0;
+    for (std::size_t k = 1; k < ep.log.size(); ++k) {
+      if (ep.log[k].plan.cols() == 0) continue;
+      const hlmpc::State<Car> expected =
+          problem.model().step(ep.log[k].x, ep.log[k - 1].control.u, problem.settings().dt);
+      CHECK((ep.log[k].plan.col(0).array() == expected.array()).all());
+      ++checked;
+    }
+    CHECK(checked > 10);
+  }
+}
+
+TEST_CASE("episode: the ego's motion per step, within the tyres' limit in the passenger car") {
+  const auto scenario_settings = hlmpc::LaneChangeSettings::curriculum(3);
+  const hlmpc::MpcProblem<Car> problem(
+      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(scenario_settings));
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::HumanExpert expert;
+  for (const bool passenger_car : {false, true}) {
+    CAPTURE(passenger_car);
+    hlmpc::EpisodeOptions options;
+    options.record = true;
+    if (passenger_car) options.plant = hlmpc::PlantSettings::passenger_car();
+    double peak = 0;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      hlmpc::LaneChangeScenario sc(scenario_settings, seed);
+      hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> controller(solver);
+      const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(
+          expert.decide(hlmpc::observe(sc, sc.ego_start())), problem.settings());
+      const auto ep = hlmpc::run_episode(sc, controller, tracking, options);
+      REQUIRE(ep.lateral_accelerations.size() == static_cast<std::size_t>(ep.steps));
+      REQUIRE(ep.longitudinal_accelerations.size() == static_cast<std::size_t>(ep.steps));
+      for (int k = 0; k + 1 < ep.steps; ++k) {
+        const auto& x = ep.log[k].x;
+        const auto& next = ep.log[k + 1].x;
+        CHECK(ep.lateral_accelerations[k] ==
+              doctest::Approx((next(4) - x(4)) / 0.1 + next(3) * next(5)));
+        CHECK(ep.longitudinal_accelerations[k] == doctest::Approx((next(3) - x(3)) / 0.1));
+        peak = std::max(peak, std::abs(ep.lateral_accelerations[k]));
+      }
+      hlmpc::TrialRecord rec;
+      hlmpc::record_motion(ep, 0.1, rec);
+      double hard = 0;
+      for (double a : ep.longitudinal_accelerations) hard += -a > hlmpc::hard_braking ? 0.1 : 0.0;
+      CHECK(rec.hard_braking_time == doctest::Approx(hard));
+    }
+    // The ideal plant's linear tyres corner far beyond the road; the passenger car's stay within
+    // mu g (a step's average includes the transients, hence the margin).
+    if (passenger_car) {
+      CHECK(peak <= 1.05 * 0.9 * hlmpc::standard_gravity);
+    } else {
+      CHECK(peak > 1.05 * 0.9 * hlmpc::standard_gravity);
+    }
+  }
 }
 
 TEST_CASE("actuator channel: dead time, lag, rate and value limits") {
@@ -181,8 +267,9 @@ TEST_CASE("plant: bad settings are refused with a message that names them") {
   s = hlmpc::PlantSettings::passenger_car();
   s.substeps = 0;
   CHECK(refused(s).find("plant.substeps = 0") == 0);
-  CHECK(message_of([&] { hlmpc::Plant<Car>(car, hlmpc::PlantSettings::ideal(), 0.0); })
-            .find("dt = 0") == 0);
+  CHECK(message_of([&] {
+          hlmpc::Plant<Car>(car, hlmpc::PlantSettings::ideal(), 0.0);
+        }).find("dt = 0") == 0);
   // The kinematic bicycle has no tyres to saturate.
   CHECK(message_of([] {
           hlmpc::Plant<hlmpc::KinematicBicycle>(hlmpc::KinematicBicycle{},

@@ -71,8 +71,8 @@ MpcSettings<M> mpc_settings_for(const typename Sc::Settings& scenario, MpcSettin
 /// road integrates the car in its world frame, and one backed by an external simulator places
 /// the ego there.
 template <class Sc, class M>
-concept StepsEgo = VehicleModel<M> && requires(Sc& s, const State<M>& x,
-                                               State<M> (*step_in_world)(const State<M>&)) {
+concept StepsEgo = VehicleModel<M> &&
+    requires(Sc& s, const State<M>& x, State<M> (*step_in_world)(const State<M>&)) {
   { s.move_ego(x, step_in_world) } -> std::convertible_to<State<M>>;
 };
 
@@ -93,6 +93,12 @@ struct EpisodeOptions {
   /// The car that executes the MPC's commands (docs/plant.md); the ideal plant is the MPC's own
   /// model, stepped with each command at once (the paper's world).
   PlantSettings plant = PlantSettings::ideal();
+  /// Whether the MPC solves from the state the car will be in when this step's command starts to
+  /// act: the measured state predicted over the plant's dead time (the longer of the two
+  /// channels', in whole control steps) with the MPC's own model and the commands still in
+  /// flight, the MPC's time and goal moved on as far (docs/plant.md). false: from the measured
+  /// state, as the paper. Changes nothing where the plant has no dead time.
+  bool predict_dead_time = false;
 };
 
 /// One step of a recorded episode: the state at `time`, what was applied from it, and the scene.
@@ -124,7 +130,12 @@ struct Episode {
   std::vector<double> solve_times;        ///< per step [s]
   std::vector<Status> statuses;           ///< per step
   std::vector<Input<M>> inputs;           ///< the applied input, per step (the comfort metrics)
-  std::vector<StepRecord<M>> log;         ///< per step, when EpisodeOptions::record
+  /// The car's lateral acceleration over each step, `dv_y/dt + v_x omega` at the step's end
+  /// (`v_x dphi/dt` for models without lateral velocity states) [m/s^2].
+  std::vector<double> lateral_accelerations;
+  /// The car's longitudinal acceleration over each step, `dv_x/dt` [m/s^2].
+  std::vector<double> longitudinal_accelerations;
+  std::vector<StepRecord<M>> log;  ///< per step, when EpisodeOptions::record
 };
 
 /// A decision function of a re-deciding episode: called with the observation of Eq. 8 of the
@@ -170,8 +181,16 @@ class EpisodeStepper {
     detail::require(set.lateral_max == bounds(1), "MpcSettings::lateral_max", set.lateral_max,
                     "must equal the scenario's lateral bound");
     controller_.reset();
+    if (options.predict_dead_time) {
+      const double dead_time =
+          std::max(options.plant.acceleration.dead_time, options.plant.steering.dead_time);
+      in_flight_.assign(static_cast<std::size_t>(std::lround(dead_time / set.dt)),
+                        Input<Model>::Zero());
+    }
     max_steps_ = static_cast<int>(std::ceil(scenario.time_limit() / set.dt - 1e-9));
     ep_.solve_times.reserve(max_steps_);
+    ep_.lateral_accelerations.reserve(max_steps_);
+    ep_.longitudinal_accelerations.reserve(max_steps_);
     ep_.statuses.reserve(max_steps_);
     in_.x0 = state_at<Model>(scenario.ego_start());
     contact_ = check(in_.x0, 0.0);
@@ -208,7 +227,15 @@ class EpisodeStepper {
       in_.goal_velocity.setZero();
       in_.goal_velocity(0) = goal.speed;  // Pose::speed is longitudinal
     }
+    const State<Model> measured = in_.x0;
+    if (!in_flight_.empty()) predict_over_dead_time(goal.speed);
     ControlStep<Model> step = controller_.control(in_);
+    in_.x0 = measured;
+    in_.t = scenario_.time();
+    if (!in_flight_.empty()) {
+      in_flight_[next_in_flight_] = step.u;
+      next_in_flight_ = (next_in_flight_ + 1) % in_flight_.size();
+    }
     ep_.solve_times.push_back(step.solve_time);
     ep_.statuses.push_back(step.status);
     ep_.inputs.push_back(step.u);
@@ -237,6 +264,7 @@ class EpisodeStepper {
       finish();
       return;
     }
+    record_motion(in_.x0, next, dt);
     in_.u_prev = step.u;
     in_.x0 = next;
     scenario_.advance(dt);
@@ -257,6 +285,28 @@ class EpisodeStepper {
  private:
   OrientedBox body(const State<Model>& x) const {
     return {x(0), x(1), x(2), options_.car_length, options_.car_width};
+  }
+
+  // What the car did over a step: its lateral and longitudinal accelerations.
+  void record_motion(const State<Model>& x, const State<Model>& next, double dt) {
+    double lateral = next(3) * (next(2) - x(2)) / dt;
+    if constexpr (Model::nx >= 6) lateral = (next(4) - x(4)) / dt + next(3) * next(5);
+    ep_.lateral_accelerations.push_back(lateral);
+    ep_.longitudinal_accelerations.push_back((next(3) - x(3)) / dt);
+  }
+
+  // The instance as the command of this step will find the car: the commands in flight (oldest
+  // first) applied to the measured state with the MPC's model, the time and the goal moved on.
+  void predict_over_dead_time(double goal_speed) {
+    const MpcProblem<Model>& problem = controller_.problem();
+    const double dt = problem.settings().dt;
+    const std::size_t n = in_flight_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      in_.x0 = problem.model().step(in_.x0, in_flight_[(next_in_flight_ + i) % n], dt);
+    }
+    const double ahead = static_cast<double>(n) * dt;
+    in_.t += ahead;
+    in_.x_goal(0) += goal_speed * ahead;
   }
 
   Contact check(const State<Model>& x, double t) {
@@ -283,6 +333,8 @@ class EpisodeStepper {
   MpcController<S>& controller_;
   EpisodeOptions options_;
   Plant<Model> plant_;
+  std::vector<Input<Model>> in_flight_;  // commands issued, not yet acting (predict_dead_time)
+  std::size_t next_in_flight_ = 0;       // the oldest of them
   Episode<Model> ep_;
   MpcInstance<Model> in_;
   int max_steps_ = 0;

@@ -61,7 +61,27 @@ struct TrialRecord {
   std::vector<double> jerks;           ///< per step, |a_k - a_{k-1}| / dt [m/s^3]
   int steering_reversals =
       0;  ///< steps whose steering moved by over half its range (bound to bound)
+  // What the lane change cost the ego (the car's motion, from the plant's states).
+  std::vector<double> lateral_accelerations;  ///< per step, |lateral acceleration| [m/s^2]
+  std::vector<double> decelerations;          ///< per step, max(0, -dv_x/dt) [m/s^2]
+  double hard_braking_time = 0.0;             ///< time spent braking harder than hard_braking [s]
 };
+
+/// The deceleration above which a step counts as hard braking [m/s^2].
+inline constexpr double hard_braking = 4.0;
+
+/// Fills a trial's record of the ego's motion from its episode.
+template <VehicleModel M>
+void record_motion(const Episode<M>& ep, double dt, TrialRecord& rec) {
+  rec.lateral_accelerations.clear();
+  rec.decelerations.clear();
+  rec.hard_braking_time = 0.0;
+  for (double a : ep.lateral_accelerations) rec.lateral_accelerations.push_back(std::abs(a));
+  for (double a : ep.longitudinal_accelerations) {
+    rec.decelerations.push_back(std::max(0.0, -a));
+    if (-a > hard_braking) rec.hard_braking_time += dt;
+  }
+}
 
 /// Fills a trial's comfort record from the applied inputs of its episode (two-input models).
 template <VehicleModel M>
@@ -128,6 +148,36 @@ struct Evaluation {
     for (const auto& t : trials) all.insert(all.end(), t.jerks.begin(), t.jerks.end());
     return quantile(all, q);
   }
+  /// q-quantile of the ego's |lateral acceleration| over all steps of all trials [m/s^2].
+  double lateral_acceleration_quantile(double q) const {
+    std::vector<double> all;
+    for (const auto& t : trials) {
+      all.insert(all.end(), t.lateral_accelerations.begin(), t.lateral_accelerations.end());
+    }
+    return quantile(all, q);
+  }
+  /// q-quantile of the ego's deceleration over all steps of all trials [m/s^2].
+  double deceleration_quantile(double q) const {
+    std::vector<double> all;
+    for (const auto& t : trials) {
+      all.insert(all.end(), t.decelerations.begin(), t.decelerations.end());
+    }
+    return quantile(all, q);
+  }
+  /// Mean time per trial spent braking harder than hard_braking [s].
+  double hard_braking_time_per_trial() const {
+    double s = 0.0;
+    for (const auto& t : trials) s += t.hard_braking_time;
+    return trials.empty() ? NAN : s / trials.size();
+  }
+  /// q-quantile of the time to merge over the successful trials [s] (NaN without any).
+  double time_to_merge_quantile(double q) const {
+    std::vector<double> all;
+    for (const auto& t : trials) {
+      if (t.outcome == Outcome::success) all.push_back(t.duration);
+    }
+    return quantile(all, q);
+  }
   /// Bound-to-bound steering reversals over all trials.
   long steering_reversals() const {
     long s = 0;
@@ -191,6 +241,7 @@ Evaluation evaluate(const typename Sc::Settings& scenario, const S& solver, cons
         static_cast<int>(std::count(ep.statuses.begin(), ep.statuses.end(), Status::converged));
     rec.solve_times = std::move(ep.solve_times);
     record_comfort(ep.inputs, settings, rec);
+    record_motion(ep, settings.dt, rec);
     if (options.progress) {
       std::lock_guard lock(progress_mutex);
       options.progress(++finished, options.trials);

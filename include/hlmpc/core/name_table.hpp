@@ -67,7 +67,9 @@ struct NameTable {
 
 /// An enum with a name table (see NameTable).
 template <class E>
-concept NamedEnum = std::is_enum_v<E> && requires { name_table(std::type_identity<E>{}); };
+concept NamedEnum = std::is_enum_v<E> && requires {
+  name_table(std::type_identity<E>{});
+};
 
 /// The table of E.
 template <NamedEnum E>
@@ -87,8 +89,8 @@ template <NamedEnum E>
 E from_string(std::string_view text, std::string_view field) {
   E value{};
   if (names_of<E>().find(text, value)) return value;
-  throw invalid_argument(std::string(field) + " = \"" + std::string(text) +
-                         "\": expected " + names_of<E>().allowed());
+  throw invalid_argument(std::string(field) + " = \"" + std::string(text) + "\": expected " +
+                         names_of<E>().allowed());
 }
 
 }  // namespace hlmpc

@@ -30,6 +30,9 @@ inline void put_trial(ByteWriter& w, const TrialRecord& t) {
   w.put(t.steering_rates);
   w.put(t.jerks);
   w.put(t.steering_reversals);
+  w.put(t.lateral_accelerations);
+  w.put(t.decelerations);
+  w.put(t.hard_braking_time);
 }
 
 inline TrialRecord get_trial(ByteReader& r) {
@@ -50,6 +53,9 @@ inline TrialRecord get_trial(ByteReader& r) {
   t.steering_rates = r.doubles();
   t.jerks = r.doubles();
   t.steering_reversals = r.get<int>();
+  t.lateral_accelerations = r.doubles();
+  t.decelerations = r.doubles();
+  t.hard_braking_time = r.get<double>();
   return t;
 }
 }  // namespace detail

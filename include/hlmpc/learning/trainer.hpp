@@ -12,12 +12,12 @@
 
 #include "hlmpc/closed_loop/controller_pool.hpp"
 #include "hlmpc/closed_loop/episode.hpp"
+#include "hlmpc/core/name_table.hpp"
 #include "hlmpc/core/parallel.hpp"
 #include "hlmpc/core/random.hpp"
 #include "hlmpc/learning/adam.hpp"
 #include "hlmpc/learning/curriculum.hpp"
 #include "hlmpc/learning/finite_difference.hpp"
-#include "hlmpc/core/name_table.hpp"
 #include "hlmpc/learning/policy.hpp"
 
 namespace hlmpc {

@@ -84,11 +84,12 @@ struct PlantSettings {
 template <class M>
 concept HasTyres = std::is_same_v<M, DynamicBicycle>;
 
-/// The car of the closed loop, for a model M: steps the state under a command, through the
-/// actuators and the tyres of its settings (actuators for models with inputs `[a, delta]`
-/// only; any other model has the ideal plant). It holds the actuators' state
-/// (the commands in their dead time, the executed inputs), so one plant drives one episode at a
-/// time; reset() starts the next.
+/// The car of the closed loop, for a model M whose states 0..3 are `(p_x, p_y, phi, v_x)` (the
+/// closed-loop runner's convention): steps the state under a command, through the actuators and
+/// the tyres of its settings; its brakes stop the car without reversing it (actuators for models
+/// with inputs `[a, delta]` only; any other model has the ideal plant). It holds the actuators'
+/// state (the commands in their dead time, the executed inputs), so one plant drives one episode at
+/// a time; reset() starts the next.
 ///
 ///     Plant<DynamicBicycle> car(model, PlantSettings::passenger_car(), 0.1);
 ///     car.reset();
@@ -141,8 +142,7 @@ class Plant {
   }
 
   /// The inputs the car executes now [a, delta] (the ideal plant's: the last command).
-  Input<M> executed() const
-  requires(M::nu == 2) {
+  Input<M> executed() const requires(M::nu == 2) {
     Input<M> u;
     u << acceleration_.value(), steering_.value();
     return u;
@@ -165,6 +165,8 @@ class Plant {
   }
 
   State<M> substep(const State<M>& x, Input<M> u, double h) const {
+    // Brakes stop the car; they do not drive it backwards (a lagging brake would).
+    if (x(3) >= 0) u(0) = std::max(u(0), -x(3) / h);
     if constexpr (HasTyres<M>) {
       if (std::isfinite(settings_.friction)) {
         // The road carries no more than mu g of longitudinal acceleration either.
