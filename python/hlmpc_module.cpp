@@ -119,7 +119,9 @@ programs::CommonOptions common_options(const std::string& method, const std::str
                                        const std::optional<std::string>& policy,
                                        const std::string& mpc = "policy",
                                        const std::string& goal = "policy",
-                                       const std::string& plant = "policy") {
+                                       const std::string& plant = "policy",
+                                       const std::string& traffic = "paper",
+                                       const std::string& drivers = "mix") {
   if (curriculum < 1 || curriculum > 3) {
     throw py::value_error("curriculum = " + std::to_string(curriculum) + ": must be 1, 2 or 3");
   }
@@ -131,6 +133,8 @@ programs::CommonOptions common_options(const std::string& method, const std::str
   o.mpc = programs::choice_or_policy<hlmpc::Actuation>(mpc, "mpc");
   o.goal = programs::choice_or_policy<programs::Goal>(goal, "goal");
   o.plant = programs::choice_or_policy<hlmpc::PlantKind>(plant, "plant");
+  o.traffic = hlmpc::from_string<hlmpc::TrafficModel>(traffic, "traffic");
+  o.drivers = hlmpc::from_string<programs::DriverMix>(drivers, "drivers");
   o.policy = policy.value_or("");
   return o;
 }
@@ -148,9 +152,11 @@ py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
                     const std::optional<std::string>& policy, int curriculum,
                     const std::string& scenario, const std::optional<std::string>& solver,
                     int threads, const py::object& decision_period, const std::string& mpc,
-                    const std::string& goal, const std::string& plant) {
+                    const std::string& goal, const std::string& plant, const std::string& traffic,
+                    const std::string& drivers) {
   programs::EvaluationRequest r;
-  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal, plant);
+  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal, plant,
+                            traffic, drivers);
   r.common.decision_period =
       programs::decision_period_or_policy(decision_period_text(decision_period), "decision_period");
   r.trials = trials;
@@ -466,7 +472,8 @@ PYBIND11_MODULE(hlmpc, m) {
         py::arg("policy") = py::none(), py::arg("curriculum") = 3, py::arg("scenario") = "paper",
         py::arg("solver") = py::none(), py::arg("threads") = 0,
         py::arg("decision_period") = "policy", py::arg("mpc") = "policy",
-        py::arg("goal") = "policy", py::arg("plant") = "policy",
+        py::arg("goal") = "policy", py::arg("plant") = "policy", py::arg("traffic") = "paper",
+        py::arg("drivers") = "mix",
         "Evaluates a method (mpc-he, mpc-crl, mpc-rl, mpc-se3-crl) over `trials` seeded "
         "closed-loop trials, as hlmpc-eval does: the same numbers and the keys of its --json "
         "summary, plus trial_outcomes and trial_durations (per trial, in order). A learned "
@@ -475,7 +482,8 @@ PYBIND11_MODULE(hlmpc, m) {
         "docs/mpc.md) or 'policy' (the one the policy was trained with); goal: 'static' (the "
         "paper's), 'moving' (docs/mpc.md) or 'policy' (the policy's; moving for mpc-he); plant: "
         "'ideal' (the paper's), 'passenger-car' (actuators and saturating tyres, "
-        "docs/plant.md) or 'policy' (the policy's; ideal for mpc-he).");
+        "docs/plant.md) or 'policy' (the policy's; ideal for mpc-he); traffic: 'paper' or "
+        "'reactive' (docs/traffic.md); drivers: 'mix', 'yielding', 'ignoring' or 'closing'.");
 
   py::class_<LaneChangeEnv>(m, "LaneChangeEnv",
                             "The lane-change world for episodic RL: reset(seed) gives the "

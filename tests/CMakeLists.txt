@@ -11,6 +11,7 @@ set(HLMPC_TEST_SOURCES
   solvers/rate_bounds.test.cpp
   scenario/scenario.test.cpp
   scenario/centreline.test.cpp
+  scenario/reactive_flow.test.cpp
   closed_loop/closed_loop.test.cpp
   closed_loop/faults.test.cpp
   learning/learning.test.cpp
@@ -191,7 +192,7 @@ if(HLMPC_BUILD_EXAMPLES)
   # against re-deciding: 39 % against 83 % with training seed 32; on the first 200: 36.5 % against
   # 84.0 % with seed 32, 60.5 % against 83.5 % with seed 31, 56.0 % against 78.5 % with seed 33;
   # with 50 updates seed 32 gave 68.5 % against 86.0 %, seed 31 80.0 % against 82.0 %). With the
-  # moving goal it does not (docs/results.md for three full seeds).
+  # moving goal it does not (docs/experiments/results-log.md for three full seeds).
   add_test(NAME train_once_short_budget_static_goal COMMAND hlmpc-train --method mpc-crl --seed 32 --threads 2
            --updates 3,9,18 --scenarios-per-update 4 --goal static --out ${train_dir}/once_short_budget_static)
   set_tests_properties(train_once_short_budget_static_goal PROPERTIES FIXTURES_SETUP once_short_budget_static
@@ -256,7 +257,7 @@ if(HLMPC_BUILD_EXAMPLES)
   endif()
   if(HLMPC_PLOT_PYTHON)
     # Where the collisions are: MPC-HE with the static goal collides in most trials, all behind
-    # a flow car (docs/results.md), so two of six are replayed.
+    # a flow car (docs/experiments/results-log.md), so two of six are replayed.
     set(geometry_dir ${CMAKE_CURRENT_BINARY_DIR}/collision_geometry)
     add_test(NAME collision_geometry
              COMMAND bash -c "rm -rf ${geometry_dir} && $<TARGET_FILE:hlmpc-eval> --method mpc-he --goal static --trials 6 --seed 3 --threads 2 --csv ${geometry_dir} && ${HLMPC_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/collision_geometry.py --trials-csv ${geometry_dir}/trials.csv --seed 3 --method mpc-he --goal static --bin $<TARGET_FILE_DIR:hlmpc-episode> --out ${geometry_dir}/collisions.csv --limit 2")

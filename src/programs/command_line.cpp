@@ -129,6 +129,13 @@ void add_simulator_options(CommandLine& cli, CommonOptions& o) {
 
 void add_scenario_option(CommandLine& cli, CommonOptions& o) {
   add_choice(cli, "--scenario", o.scenario, "paper (spec §4) or reference (spec §4b)");
+  add_choice(cli, "--traffic", o.traffic,
+             "the target lane's traffic: paper (spec §4: it holds its speed whatever the ego "
+             "does) or reactive (drivers who follow their leaders and react to the ego: yield, "
+             "ignore it or close the gap; docs/traffic.md)");
+  add_choice(cli, "--drivers", o.drivers,
+             "with --traffic reactive: the default mix of driver types, or one type alone "
+             "(yielding, ignoring, closing)");
 }
 
 void add_curriculum_and_iteration_options(CommandLine& cli, CommonOptions& o) {

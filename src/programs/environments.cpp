@@ -18,11 +18,13 @@ namespace {
 template <class F>
 decltype(auto) with_environment_scenario(const CommonOptions& o, F&& f) {
   if (o.scenario == ScenarioKind::reference) {
-    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
-             hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum));
+    auto settings = hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum);
+    set_traffic(o, settings);
+    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr), settings);
   }
-  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
-           hlmpc::LaneChangeSettings::curriculum(o.curriculum));
+  auto settings = hlmpc::LaneChangeSettings::curriculum(o.curriculum);
+  set_traffic(o, settings);
+  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr), settings);
 }
 
 template <class Sc, class S>

@@ -71,14 +71,19 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
       o.request.common.sim == Simulator::sumo
           ? " in SUMO (" + std::string(hlmpc::name_of(o.request.common.road)) + " road)"
           : std::string();
+  const std::string traffic =
+      o.request.common.traffic == hlmpc::TrafficModel::reactive
+          ? "reactive (" + std::string(hlmpc::name_of(o.request.common.drivers)) + ")"
+          : "paper";
   std::printf(
-      "scenario %s%s, curriculum %d, seed %llu, mpc %s, %s goal, %s plant; %ld steps in %.2f s "
-      "wall\n",
+      "scenario %s%s, curriculum %d, seed %llu, mpc %s, %s goal, %s plant, %s traffic; %ld steps "
+      "in %.2f s wall\n",
       hlmpc::name_of(o.request.common.scenario).data(), sim.c_str(), o.request.common.curriculum,
       static_cast<unsigned long long>(o.request.seed),
       std::string(hlmpc::to_string(actuation_for(o.request.common))).c_str(),
       hlmpc::name_of(goal_for(o.request.common)).data(),
-      hlmpc::name_of(plant_for(o.request.common)).data(), ev.steps(), ev.wall_time);
+      hlmpc::name_of(plant_for(o.request.common)).data(), traffic.c_str(), ev.steps(),
+      ev.wall_time);
   std::printf(
       "comfort: steering rate p50/p99/max %.2f/%.2f/%.2f rad/s, jerk p99 %.1f m/s^3, %ld "
       "bound-to-bound steering reversals (%.2f per trial)\n",

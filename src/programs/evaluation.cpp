@@ -63,6 +63,10 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
   j["mpc"] = std::string(hlmpc::to_string(actuation_for(r.common)));
   j["goal"] = hlmpc::name_of(goal_for(r.common));
   j["plant"] = hlmpc::name_of(plant_for(r.common));
+  j["traffic"] = hlmpc::name_of(r.common.traffic);
+  if (r.common.traffic == hlmpc::TrafficModel::reactive) {
+    j["drivers"] = hlmpc::name_of(r.common.drivers);
+  }
   // Comfort over every closed-loop step (docs/scenario.md): the bound-to-bound steering of the
   // paper's MPC shows here.
   j["comfort"] = {{"steering_rate_rad_s",

@@ -157,6 +157,20 @@ auto with_decision_source(const CommonOptions& o, const hlmpc::MpcSettings<Car>&
   return f(hlmpc::PolicyDecision<hlmpc::AugmentedLayout>{&policy});
 }
 
+/// Sets the options' traffic on a scenario's settings; throws std::invalid_argument where the
+/// scenario has no reacting traffic (only the paper scenario in the numerical world has).
+template <class Settings>
+void set_traffic(const CommonOptions& o, Settings& settings) {
+  if constexpr (requires { settings.traffic = hlmpc::TrafficModel::paper; }) {
+    settings.traffic = o.traffic;
+    settings.reactive = reactive_flow_for(o.drivers);
+  } else if (o.traffic != hlmpc::TrafficModel::paper) {
+    throw std::invalid_argument(
+        "--traffic reactive: only the paper scenario in the numerical world (--scenario paper "
+        "--sim numeric) has reacting traffic");
+  }
+}
+
 /// Calls f(Sc{}) with the scenario type named by the options (--scenario paper or reference;
 /// --sim sumo: the paper's scenario in SUMO) — the tag argument carries the type; f receives the
 /// curriculum's settings as its second argument.
@@ -169,6 +183,7 @@ int with_scenario(const CommonOptions& o, F&& f) {
     }
 #if HLMPC_HAVE_SUMO
     auto settings = hlmpc::SumoLaneChangeSettings::curriculum(o.curriculum);
+    set_traffic(o, settings);
     settings.network.road =
         o.road == Road::ring ? hlmpc::SumoRoad::ring : hlmpc::SumoRoad::straight;
     return f(static_cast<hlmpc::SumoLaneChangeScenario*>(nullptr), settings);
@@ -180,11 +195,13 @@ int with_scenario(const CommonOptions& o, F&& f) {
   }
   if (o.road != Road::straight) throw std::invalid_argument("--road needs --sim sumo");
   if (o.scenario == ScenarioKind::reference) {
-    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr),
-             hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum));
+    auto settings = hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum);
+    set_traffic(o, settings);
+    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr), settings);
   }
-  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr),
-           hlmpc::LaneChangeSettings::curriculum(o.curriculum));
+  auto settings = hlmpc::LaneChangeSettings::curriculum(o.curriculum);
+  set_traffic(o, settings);
+  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr), settings);
 }
 
 /// Worker threads for `requested` under simulator `sim`: libsumo runs one simulation per

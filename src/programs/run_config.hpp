@@ -14,6 +14,7 @@
 #include "hlmpc/core/name_table.hpp"
 #include "hlmpc/mpc/actuation.hpp"
 #include "hlmpc/plant/plant.hpp"
+#include "hlmpc/scenario/reactive_flow.hpp"
 
 namespace programs {
 
@@ -91,6 +92,31 @@ enum class Switch { off, on };
 
 constexpr hlmpc::NameTable<Switch, 2> name_table(std::type_identity<Switch>) {
   return {{{{Switch::on, "on"}, {Switch::off, "off"}}}};
+}
+
+/// Which drivers the reacting traffic draws: the default mix, or one type alone.
+enum class DriverMix { mix, yielding, ignoring, closing };
+
+constexpr hlmpc::NameTable<DriverMix, 4> name_table(std::type_identity<DriverMix>) {
+  return {{{{DriverMix::mix, "mix"},
+            {DriverMix::yielding, "yielding"},
+            {DriverMix::ignoring, "ignoring"},
+            {DriverMix::closing, "closing"}}}};
+}
+
+/// The reacting traffic's settings for a driver mix.
+inline hlmpc::ReactiveFlowSettings reactive_flow_for(DriverMix drivers) {
+  switch (drivers) {
+    case DriverMix::yielding:
+      return hlmpc::ReactiveFlowSettings::only(hlmpc::DriverType::yielding);
+    case DriverMix::ignoring:
+      return hlmpc::ReactiveFlowSettings::only(hlmpc::DriverType::ignoring);
+    case DriverMix::closing:
+      return hlmpc::ReactiveFlowSettings::only(hlmpc::DriverType::closing);
+    case DriverMix::mix:
+      break;
+  }
+  return {};
 }
 
 /// The name that stands for "the one the policy was trained with" in --mpc, --goal and
@@ -177,6 +203,10 @@ struct CommonOptions {
   /// trained in (recorded in its file; ideal for files that do not say), default_plant for
   /// MPC-HE.
   std::optional<hlmpc::PlantKind> plant;
+  /// How the numerical world's target-lane traffic moves (docs/traffic.md).
+  hlmpc::TrafficModel traffic = hlmpc::TrafficModel::paper;
+  /// The reacting traffic's drivers (--traffic reactive only).
+  DriverMix drivers = DriverMix::mix;
 };
 
 }  // namespace programs

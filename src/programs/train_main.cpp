@@ -211,6 +211,10 @@ nlohmann::json training_json(const TrainOptions& o, const hlmpc::LearnerPreset& 
   if (training_moving_goal(o)) j["goal"] = hlmpc::name_of(Goal::moving);
   if (p.speed_from_gap) j["speed_reference"] = hlmpc::name_of(SpeedReference::gap);
   if (training_plant(o) != hlmpc::PlantKind::ideal) j["plant"] = hlmpc::name_of(training_plant(o));
+  if (o.common.traffic != hlmpc::TrafficModel::paper) {
+    j["traffic"] = hlmpc::name_of(o.common.traffic);
+    j["drivers"] = hlmpc::name_of(o.common.drivers);
+  }
   return j;
 }
 
@@ -254,7 +258,8 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
   }();
   const std::vector<int> updates =
       parse_updates(o.updates, o.common.method, !o.fine_tune_from.empty(), preset);
-  const hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o, updates, c3);
+  hlmpc::Curriculum<Sc> curriculum = curriculum_for<Sc>(o, updates, c3);
+  for (auto& stage : curriculum.stages) set_traffic(o.common, stage.scenario);
   curriculum.validate();
   std::vector<std::string> names;
   for (const auto& s : curriculum.stages) names.push_back(s.name);
@@ -294,7 +299,9 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     // lacks is a mismatch too.
     for (const auto& [key, fallback] : {std::pair<const char*, const char*>{"goal", "static"},
                                         {"speed_reference", "absolute"},
-                                        {"plant", "ideal"}}) {
+                                        {"plant", "ideal"},
+          {"traffic", "paper"},
+          {"drivers", ""}}) {
       const std::string got = state->training.value(key, fallback);
       const std::string want = expected.value(key, fallback);
       if (got != want) {

@@ -244,6 +244,20 @@ TEST_CASE("plant: a passenger car's plant keeps its steering within its rate and
   }
 }
 
+TEST_CASE("plant: a passenger car's lagging brakes stop the car without reversing it") {
+  const Car car;
+  hlmpc::Plant<Car> plant(car, hlmpc::PlantSettings::passenger_car(), dt);
+  hlmpc::State<Car> x;
+  x << 0, -2.5, 0.1, 2.0, 0.1, 0.05;
+  for (int k = 0; k < 50; ++k) {
+    x = plant.step(x, hlmpc::Input<Car>(-6.0, -0.2));
+    REQUIRE(x.allFinite());
+    CHECK(x(3) >= 0.0);
+  }
+  CHECK(x(3) == 0.0);
+  CHECK(std::abs(x(4)) < 1e-3);
+}
+
 TEST_CASE("plant: bad settings are refused with a message that names them") {
   const Car car;
   auto refused = [&](hlmpc::PlantSettings s) {

@@ -76,6 +76,13 @@ concept StepsEgo = VehicleModel<M> &&
   { s.move_ego(x, step_in_world) } -> std::convertible_to<State<M>>;
 };
 
+/// A scenario whose traffic reacts to the ego: `observe_ego(body, speed)` tells it the ego's
+/// body and longitudinal speed at the start of each step, before `advance`.
+template <class Sc>
+concept ReactsToEgo = requires(Sc& s, const OrientedBox& ego, double speed) {
+  s.observe_ego(ego, speed);
+};
+
 /// Options of one episode.
 struct EpisodeOptions {
   double car_length = 4.0;  ///< ego body [m]
@@ -265,6 +272,7 @@ class EpisodeStepper {
       return;
     }
     record_motion(in_.x0, next, dt);
+    if constexpr (ReactsToEgo<Sc>) scenario_.observe_ego(body(in_.x0), in_.x0(3));
     in_.u_prev = step.u;
     in_.x0 = next;
     scenario_.advance(dt);

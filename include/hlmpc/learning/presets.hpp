@@ -1,7 +1,7 @@
 /// @file
 /// Learner presets: everything that defines a training run besides the method and the seed (the
 /// update's estimator, the optimiser, the output map, the stage lengths). `paper` is spec §5
-/// exactly; `hlmpc` is the stronger default measured in docs/results.md.
+/// exactly; `hlmpc` is the stronger default measured in docs/experiments/results-log.md.
 #pragma once
 
 #include <string>
@@ -47,7 +47,7 @@ struct LearnerPreset {
   /// (EpisodeOptions::moving_goal, docs/mpc.md), Adam 1e-3 x 0.96 every 10 updates, the
   /// relative output map, 20 / 60 / 120 updates (200 for MPC-RL), one decision per episode.
   /// `schedule = DecisionSchedule::every(1.0)` (`hlmpc-train --decision-period 1`) re-decides
-  /// every second; it did not beat deciding once over three training seeds (docs/results.md),
+  /// every second; it did not beat deciding once over three training seeds (docs/experiments/results-log.md),
   /// so it is not the default.
   static LearnerPreset hlmpc_default() {
     AdamSettings adam;

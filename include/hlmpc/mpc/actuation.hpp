@@ -24,7 +24,7 @@ enum class Actuation {
 /// powertrain follow, not a comfort target (everyday driving stays below about 2-3 m/s^3). UN R157
 /// models a careful driver's emergency braking with about 12 m/s^3 (1.2 g/s); 10 m/s^3 takes the
 /// brake from 0 to -6 m/s^2 in 0.6 s. The 5 m/s^3 of a comfort filter (Autoware's command gate)
-/// cost the learned lane change 1-2 points of success (docs/results.md).
+/// cost the learned lane change 1-2 points of success (docs/experiments/results-log.md).
 inline constexpr double passenger_car_jerk = 10.0;
 /// Road-wheel steering-rate bound of the rate-limited MPC [rad/s], both signs: within the
 /// 0.3-1.05 rad/s of passenger cars (Autoware's MPC lateral controller bounds the rate to 40-60

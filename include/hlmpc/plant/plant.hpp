@@ -166,7 +166,7 @@ class Plant {
 
   State<M> substep(const State<M>& x, Input<M> u, double h) const {
     // Brakes stop the car; they do not drive it backwards (a lagging brake would).
-    if (x(3) >= 0) u(0) = std::max(u(0), -x(3) / h);
+    u(0) = std::max(u(0), -std::max(x(3), 0.0) / h);
     if constexpr (HasTyres<M>) {
       if (std::isfinite(settings_.friction)) {
         // The road carries no more than mu g of longitudinal acceleration either.

@@ -13,6 +13,7 @@
 #include "hlmpc/core/exceptions.hpp"
 #include "hlmpc/core/random.hpp"
 #include "hlmpc/scenario/geometry.hpp"
+#include "hlmpc/scenario/reactive_flow.hpp"
 #include "hlmpc/scenario/scenario_concept.hpp"
 
 namespace hlmpc {
@@ -60,6 +61,11 @@ struct LaneChangeSettings {
 
   double merge_lateral_tolerance = 0.5;  ///< success: |p_y - gap lane centre| [m]
   double merge_heading_tolerance = 0.1;  ///< success: |phi| [rad]
+
+  /// How the target lane's traffic moves: spec §4's flow, or drivers who react to the ego
+  /// (docs/traffic.md; the upper lane, which the ego never reaches, keeps spec §4's flow).
+  TrafficModel traffic = TrafficModel::paper;
+  ReactiveFlowSettings reactive;  ///< the drivers of TrafficModel::reactive
 
   /// Curriculum i in {1, 2, 3} of spec §4: flow speed (mu, sigma) = (0, 0), (2, 0.5), (4, 1).
   static LaneChangeSettings curriculum(int i) {
@@ -115,6 +121,7 @@ struct LaneChangeSettings {
     non_negative(stop_margin, "stop_margin");
     positive(merge_lateral_tolerance, "merge_lateral_tolerance");
     positive(merge_heading_tolerance, "merge_heading_tolerance");
+    if (traffic == TrafficModel::reactive) reactive.validate();
   }
 
  private:
@@ -150,7 +157,9 @@ inline bool merged_into_gap(const OrientedBox& ego, const OrientedBox& rear,
 /// around `flow_speed_mean` (never negative), plus small per-car longitudinal and lateral
 /// deviations (their own OU processes). The upper lane carries an independent flow. The front
 /// vehicles drive as one slow platoon and stop before the dead end, which closes the ego lane
-/// from `dead_end_x()` on. Traffic does not react to the ego and never changes lanes.
+/// from `dead_end_x()` on. With TrafficModel::paper the traffic does not react to the ego; with
+/// TrafficModel::reactive the middle lane's drivers follow their leaders and the ego
+/// (observe_ego; docs/traffic.md). Traffic never changes lanes.
 class LaneChangeScenario {
  public:
   using Settings = LaneChangeSettings;  ///< its settings
@@ -183,6 +192,7 @@ class LaneChangeScenario {
         {OrientedBox{dead_end_x_ + 0.5 * closure, s_.ego_lane_y, 0.0, closure, s_.lane_width}, 0.0,
          Obstacle::Kind::dead_end});
     for (int i = 0; i <= 3; ++i) lane_lines_.push_back(lane_y(0) + (i - 0.5) * s_.lane_width);
+    if (s_.traffic == TrafficModel::reactive) start_reactive_lane(seed);
     place_traffic();
   }
 
@@ -192,8 +202,14 @@ class LaneChangeScenario {
   Pose ego_start() const { return ego_start_; }
   /// MPC road bounds on p_y.
   Eigen::Vector2d lateral_bounds() const { return {s_.lateral_min, s_.lateral_max}; }
-  /// Gap centre and flow speed now.
-  Pose chance() const { return {chance_x_, lane_y(1), 0.0, flow_.value()}; }
+  /// Gap centre and flow speed now (reacting traffic: the centre and mean speed of the two cars
+  /// around the gap).
+  Pose chance() const {
+    if (s_.traffic == TrafficModel::paper) return {chance_x_, lane_y(1), 0.0, flow_.value()};
+    const Obstacle& rear = obstacles_[0];
+    const Obstacle& front = obstacles_[s_.cars_behind];
+    return {0.5 * (rear.body.x + front.body.x), lane_y(1), 0.0, 0.5 * (rear.speed + front.speed)};
+  }
   /// The MPC goal `x_g = [p_x^c, 2.5, 0, v_x^c, 0, 0]` as a pose.
   Pose goal() const { return chance(); }
   /// The platoon's rearmost car (the one the ego meets first).
@@ -212,9 +228,26 @@ class LaneChangeScenario {
   /// Lane lines from the lower road edge to the upper one [m].
   std::span<const double> lane_lines() const { return lane_lines_; }
 
+  /// What the reacting traffic sees of the ego at this step (its body and longitudinal speed),
+  /// for the next advance(). The paper's traffic ignores it.
+  void observe_ego(const OrientedBox& ego, double speed) {
+    if (s_.traffic == TrafficModel::paper) return;
+    const Eigen::Vector2d ex = ego.longitudinal_extent();
+    const double lane_line = lane_y(0) + 0.5 * s_.lane_width;
+    ego_.rear = ex(0);
+    ego_.front = ex(1);
+    ego_.speed = speed;
+    ego_.in_lane = ego.lateral_extent()(1) > lane_line + s_.reactive.lane_overlap;
+    ego_.intends = ego.y - lane_y(0) >= s_.reactive.intention_offset;
+    ego_seen_ = true;
+  }
+
   /// Moves the traffic forward by dt [s].
   void advance(double dt) {
     detail::require(std::isfinite(dt) && dt > 0, "dt", dt, "must be positive");
+    if (s_.traffic == TrafficModel::reactive) {
+      middle_.advance(dt, flow_.value(), ego_seen_ ? &ego_ : nullptr);
+    }
     chance_x_ += flow_.value() * dt;
     upper_origin_ += upper_flow_.value() * dt;
     flow_.advance(dt, random_);
@@ -266,6 +299,47 @@ class LaneChangeScenario {
          {0.0, s_.deviation_lateral_std, s_.deviation_correlation_time, random_}});
     obstacles_.push_back({box(0.0, lane_y(lane)), 0.0, Obstacle::Kind::flow});
   }
+  // The middle lane's drivers for TrafficModel::reactive, rearmost first: their types drawn
+  // from a stream of their own (the paper's draws stay as they are), at spec §4's positions
+  // moved apart to each driver's own equilibrium gap at the flow's speed, the gap kept at least
+  // as long as it is.
+  void start_reactive_lane(std::uint64_t seed) {
+    Random drivers(derive_seed(seed, 0x64726976657273));
+    const auto& mix = s_.reactive.mix;
+    const double total = mix[0] + mix[1] + mix[2];
+    const int n = s_.cars_behind + s_.cars_ahead;
+    std::vector<DriverType> types(n);
+    for (auto& t : types) {
+      const double u = drivers.uniform() * total;
+      t = u < mix[0] ? DriverType::yielding
+          : u < mix[0] + mix[1] ? DriverType::ignoring
+                                : DriverType::closing;
+    }
+    // order[k]: the obstacle index of the k-th car from the rear.
+    order_.clear();
+    for (int i = s_.cars_behind - 1; i >= 0; --i) order_.push_back(i);
+    for (int i = 0; i < s_.cars_ahead; ++i) order_.push_back(s_.cars_behind + i);
+    const double v = flow_.value();
+    std::vector<double> x(n), speeds(n, v);
+    std::vector<DriverType> ordered(n);
+    for (int k = 0; k < n; ++k) ordered[k] = types[order_[k]];
+    const auto spaced = [&](int k, double paper_gap) {  // car k's gap to car k + 1
+      return std::max(paper_gap, desired_gap(s_.reactive.of(ordered[k]), v, 0.0));
+    };
+    const int rear_of_gap = s_.cars_behind - 1;  // k of the car behind the gap
+    const double paper_gap = s_.flow_pitch - s_.car_length;
+    x[rear_of_gap + 1] = chance_x_ + 0.5 * (s_.gap_length + s_.car_length);
+    for (int k = rear_of_gap + 2; k < n; ++k) {
+      x[k] = x[k - 1] + s_.car_length + spaced(k - 1, paper_gap);
+    }
+    x[rear_of_gap] = x[rear_of_gap + 1] - s_.car_length - spaced(rear_of_gap, s_.gap_length);
+    for (int k = rear_of_gap - 1; k >= 0; --k) {
+      x[k] = x[k + 1] - s_.car_length - spaced(k, paper_gap);
+    }
+    middle_ = ReactiveLane(s_.reactive, s_.car_length, std::move(x), std::move(speeds),
+                           std::move(ordered));
+  }
+
   void place_traffic() {
     const int middle = s_.cars_behind + s_.cars_ahead;
     for (std::size_t i = 0; i < offsets_.size(); ++i) {
@@ -275,6 +349,11 @@ class LaneChangeScenario {
                  deviations_[i].longitudinal.value();
       o.body.y = lane_y(in_middle ? 1 : 2) + deviations_[i].lateral.value();
       o.speed = in_middle ? flow_.value() : upper_flow_.value();
+    }
+    for (std::size_t k = 0; k < order_.size(); ++k) {  // the reacting drivers, where they are
+      Obstacle& o = obstacles_[order_[k]];
+      o.body.x = middle_.position(k);
+      o.speed = middle_.speed(k);
     }
     front_index_ = offsets_.size();
     for (int i = 0; i < s_.front_vehicles; ++i) {
@@ -300,6 +379,10 @@ class LaneChangeScenario {
   std::vector<Obstacle> obstacles_;  // middle lane (behind, ahead), upper lane, front, dead end
   std::size_t front_index_ = 0;
   std::vector<double> lane_lines_;
+  ReactiveLane middle_;           // TrafficModel::reactive: the middle lane's drivers
+  std::vector<std::size_t> order_;  // their obstacle indices, rearmost first
+  ReactiveLane::Ego ego_;         // what they saw of the ego
+  bool ego_seen_ = false;
 };
 
 }  // namespace hlmpc
