@@ -155,8 +155,8 @@ py::object evaluate(const std::string& method, int trials, std::uint64_t seed,
                     const std::string& goal, const std::string& plant, const std::string& traffic,
                     const std::string& drivers) {
   programs::EvaluationRequest r;
-  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal, plant,
-                            traffic, drivers);
+  r.common = common_options(method, scenario, curriculum, solver, policy, mpc, goal, plant, traffic,
+                            drivers);
   r.common.decision_period =
       programs::decision_period_or_policy(decision_period_text(decision_period), "decision_period");
   r.trials = trials;

@@ -13,20 +13,6 @@ namespace programs {
 
 namespace {
 
-// Calls f(tag, settings) with a null pointer of the options' scenario type and its curriculum's
-// settings.
-template <class F>
-decltype(auto) with_environment_scenario(const CommonOptions& o, F&& f) {
-  if (o.scenario == ScenarioKind::reference) {
-    auto settings = hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum);
-    set_traffic(o, settings);
-    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr), settings);
-  }
-  auto settings = hlmpc::LaneChangeSettings::curriculum(o.curriculum);
-  set_traffic(o, settings);
-  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr), settings);
-}
-
 template <class Sc, class S>
 class DecisionEnvironmentOf final : public AnyDecisionEnvironment {
  public:
@@ -44,7 +30,7 @@ class DecisionEnvironmentOf final : public AnyDecisionEnvironment {
 }  // namespace
 
 hlmpc::Observation initial_observation(const CommonOptions& o, std::uint64_t seed) {
-  return with_environment_scenario(o, [&](auto* tag, const auto& settings) {
+  return with_numeric_scenario(o, [&](auto* tag, const auto& settings) {
     using Sc = std::remove_pointer_t<decltype(tag)>;
     Sc sc(settings, seed);
     return hlmpc::observe(sc, sc.ego_start());
@@ -60,7 +46,7 @@ FixedDecisionRollout roll_out_fixed_decision(const CommonOptions& o, hlmpc::Layo
                                 std::to_string(hlmpc::decision_size(layout)));
   }
   if (!z.allFinite()) throw std::invalid_argument("z has a non-finite entry");
-  return with_environment_scenario(o, [&](auto* tag, const auto& settings) {
+  return with_numeric_scenario(o, [&](auto* tag, const auto& settings) {
     using Sc = std::remove_pointer_t<decltype(tag)>;
     const hlmpc::MpcProblem<Car> problem(Car{}, mpc_settings_for<Sc>(o, settings));
     Sc sc(settings, seed);
@@ -89,7 +75,7 @@ FixedDecisionRollout roll_out_fixed_decision(const CommonOptions& o, hlmpc::Layo
 
 std::unique_ptr<AnyDecisionEnvironment> make_decision_environment(
     const CommonOptions& o, const hlmpc::DecisionEnvironmentOptions& options) {
-  return with_environment_scenario(o, [&](auto* tag, const auto& settings) {
+  return with_numeric_scenario(o, [&](auto* tag, const auto& settings) {
     using Sc = std::remove_pointer_t<decltype(tag)>;
     const hlmpc::MpcProblem<Car> problem(Car{}, mpc_settings_for<Sc>(o, settings));
     return with_solver(

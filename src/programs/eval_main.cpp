@@ -97,6 +97,14 @@ void print_table(const EvalOptions& o, const hlmpc::Evaluation& ev) {
       ev.lateral_acceleration_quantile(1.0), ev.deceleration_quantile(0.99),
       ev.hard_braking_time_per_trial(), hlmpc::hard_braking, ev.time_to_merge_quantile(0.5),
       ev.time_to_merge_quantile(0.9));
+  if (o.request.common.traffic == hlmpc::TrafficModel::reactive) {
+    std::vector<double> brakings = ev.new_follower_brakings();
+    std::printf(
+        "new follower (%zu trials): braking p99 %.2f m/s^2, harder than 2 m/s^2 in %.1f %%, "
+        "than 4 m/s^2 in %.1f %%\n",
+        brakings.size(), hlmpc::quantile(brakings, 0.99), 100 * ev.new_follower_share_above(2.0),
+        100 * ev.new_follower_share_above(4.0));
+  }
 }
 
 }  // namespace programs::eval_program

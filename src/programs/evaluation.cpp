@@ -87,6 +87,15 @@ nlohmann::json evaluation_summary(const EvaluationRequest& r, const hlmpc::Evalu
               {"hard_braking_s_per_trial", ev.hard_braking_time_per_trial()},
               {"time_to_merge_s",
                {{"p50", ev.time_to_merge_quantile(0.5)}, {"p90", ev.time_to_merge_quantile(0.9)}}}};
+  if (r.common.traffic == hlmpc::TrafficModel::reactive) {
+    // What it cost the new follower (docs/traffic.md).
+    std::vector<double> brakings = ev.new_follower_brakings();
+    const std::size_t merges = brakings.size();
+    j["new_follower"] = {{"trials", merges},
+                         {"braking_m_s2_p99", hlmpc::quantile(brakings, 0.99)},
+                         {"share_braking_above_2_m_s2", ev.new_follower_share_above(2.0)},
+                         {"share_braking_above_4_m_s2", ev.new_follower_share_above(4.0)}};
+  }
   j["steps"] = ev.steps();
   j["fallback_steps"] = ev.fallback_steps();
   j["max_iterations"] = r.common.max_iterations;

@@ -95,6 +95,8 @@ inline void set_world(const CommonOptions& o, hlmpc::EpisodeOptions& episode) {
   episode.moving_goal = moving_goal_for(o);
   episode.plant = hlmpc::PlantSettings::of(plant_for(o));
   episode.predict_dead_time = true;
+  // Reacting traffic: 5 s past the merge for what it costs the new follower.
+  episode.follow_up = o.traffic == hlmpc::TrafficModel::reactive ? 5.0 : 0.0;
 }
 
 /// The actuation the options run the MPC with (--mpc; "policy" reads the policy file's training
@@ -171,6 +173,21 @@ void set_traffic(const CommonOptions& o, Settings& settings) {
   }
 }
 
+/// Calls f(tag, settings) with a null pointer of the numerical world's scenario type named by
+/// the options (--scenario paper or reference) and its curriculum's settings, the options'
+/// traffic set on them.
+template <class F>
+decltype(auto) with_numeric_scenario(const CommonOptions& o, F&& f) {
+  if (o.scenario == ScenarioKind::reference) {
+    auto settings = hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum);
+    set_traffic(o, settings);
+    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr), settings);
+  }
+  auto settings = hlmpc::LaneChangeSettings::curriculum(o.curriculum);
+  set_traffic(o, settings);
+  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr), settings);
+}
+
 /// Calls f(Sc{}) with the scenario type named by the options (--scenario paper or reference;
 /// --sim sumo: the paper's scenario in SUMO) — the tag argument carries the type; f receives the
 /// curriculum's settings as its second argument.
@@ -194,14 +211,7 @@ int with_scenario(const CommonOptions& o, F&& f) {
 #endif
   }
   if (o.road != Road::straight) throw std::invalid_argument("--road needs --sim sumo");
-  if (o.scenario == ScenarioKind::reference) {
-    auto settings = hlmpc::ReferenceScenarioSettings::curriculum(o.curriculum);
-    set_traffic(o, settings);
-    return f(static_cast<hlmpc::ReferenceScenario*>(nullptr), settings);
-  }
-  auto settings = hlmpc::LaneChangeSettings::curriculum(o.curriculum);
-  set_traffic(o, settings);
-  return f(static_cast<hlmpc::LaneChangeScenario*>(nullptr), settings);
+  return with_numeric_scenario(o, std::forward<F>(f));
 }
 
 /// Worker threads for `requested` under simulator `sim`: libsumo runs one simulation per

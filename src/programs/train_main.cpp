@@ -300,8 +300,8 @@ int train(const TrainOptions& o, const typename Sc::Settings& c3, const World* w
     for (const auto& [key, fallback] : {std::pair<const char*, const char*>{"goal", "static"},
                                         {"speed_reference", "absolute"},
                                         {"plant", "ideal"},
-          {"traffic", "paper"},
-          {"drivers", ""}}) {
+                                        {"traffic", "paper"},
+                                        {"drivers", ""}}) {
       const std::string got = state->training.value(key, fallback);
       const std::string want = expected.value(key, fallback);
       if (got != want) {

@@ -4,6 +4,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "programs/run_config.hpp"
+#include "test_messages.hpp"
 
 namespace name_table_tests {
 
@@ -21,14 +22,7 @@ void check_round_trip() {
   }
 }
 
-std::string message_of(auto&& f) {
-  try {
-    f();
-  } catch (const hlmpc::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using hlmpc_tests::message_of;
 
 TEST_CASE("name tables: every choice's names round-trip") {
   check_round_trip<hlmpc::Actuation>();

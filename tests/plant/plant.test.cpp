@@ -9,6 +9,7 @@
 
 #include "hlmpc/hlmpc.hpp"
 #include "programs/solvers.hpp"
+#include "test_messages.hpp"
 
 namespace plant_tests {
 
@@ -16,14 +17,7 @@ using Car = hlmpc::DynamicBicycle;
 constexpr double dt = 0.1;
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-std::string message_of(auto&& f) {
-  try {
-    f();
-  } catch (const hlmpc::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using hlmpc_tests::message_of;
 
 // The executed values of a channel under `commands`, one per sub-step of h.
 std::vector<double> run_channel(const hlmpc::ActuatorChannel& c, double h,

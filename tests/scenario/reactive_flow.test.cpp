@@ -5,20 +5,14 @@
 #include <vector>
 
 #include "hlmpc/hlmpc.hpp"
+#include "test_messages.hpp"
 
 namespace reactive_flow_tests {
 
 using hlmpc::DriverType;
 using hlmpc::ReactiveLane;
 
-std::string message_of(auto&& f) {
-  try {
-    f();
-  } catch (const hlmpc::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
+using hlmpc_tests::message_of;
 
 // A follower at 0 behind a leader whose rear is `leader_gap` ahead of the follower's front, both
 // at `speed`.
@@ -156,6 +150,44 @@ TEST_CASE("reacting flow: the gap starts as spec §4's, the same for the same se
   for (std::size_t i = 0; i < a.obstacles().size(); ++i) {
     CHECK(a.obstacles()[i].body.x == b.obstacles()[i].body.x);
   }
+}
+
+TEST_CASE("reacting flow: the follow-up after a merge reports the new follower's braking only") {
+  using Car = hlmpc::DynamicBicycle;
+  auto settings = hlmpc::LaneChangeSettings::curriculum(3);
+  settings.traffic = hlmpc::TrafficModel::reactive;
+  const hlmpc::MpcProblem<Car> problem(
+      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(settings));
+  hlmpc::ActiveSetSolver<Car> solver(problem);
+  hlmpc::HumanExpert expert;
+  auto run = [&](std::uint64_t seed, double follow_up) {
+    hlmpc::LaneChangeScenario sc(settings, seed);
+    hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> controller(solver);
+    const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(
+        expert.decide(hlmpc::observe(sc, sc.ego_start())), problem.settings());
+    hlmpc::EpisodeOptions options;
+    options.moving_goal = true;
+    options.follow_up = follow_up;
+    return hlmpc::run_episode(sc, controller, tracking, options);
+  };
+  int merges = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const auto ends = run(seed, 0.0);
+    const auto goes_on = run(seed, 5.0);
+    CHECK(ends.outcome == goes_on.outcome);
+    CHECK(ends.steps == goes_on.steps);
+    CHECK(ends.duration == goes_on.duration);
+    CHECK(ends.solve_times.size() == goes_on.solve_times.size());  // timings differ run to run
+    CHECK(ends.statuses == goes_on.statuses);
+    CHECK(ends.lateral_accelerations == goes_on.lateral_accelerations);
+    CHECK((ends.final_state.array() == goes_on.final_state.array()).all());
+    if (ends.outcome == hlmpc::Outcome::success) {
+      ++merges;
+      REQUIRE(std::isfinite(goes_on.new_follower_braking));
+      CHECK(goes_on.new_follower_braking >= ends.new_follower_braking);
+    }
+  }
+  CHECK(merges > 0);
 }
 
 TEST_CASE("reacting flow: bad driver parameters are refused with a message that names them") {

@@ -106,6 +106,10 @@ struct EpisodeOptions {
   /// flight, the MPC's time and goal moved on as far (docs/plant.md). false: from the measured
   /// state, as the paper. Changes nothing where the plant has no dead time.
   bool predict_dead_time = false;
+  /// After a merge, the closed loop runs this much longer [s], for what the lane change costs
+  /// the others (Episode::new_follower_braking); the outcome, the duration and every per-step
+  /// record are those up to the merge. 0: the episode ends at the merge (the paper).
+  double follow_up = 0.0;
 };
 
 /// One step of a recorded episode: the state at `time`, what was applied from it, and the scene.
@@ -142,6 +146,10 @@ struct Episode {
   std::vector<double> lateral_accelerations;
   /// The car's longitudinal acceleration over each step, `dv_x/dt` [m/s^2].
   std::vector<double> longitudinal_accelerations;
+  /// The strongest braking of the new follower (the car behind the ego in the target lane when
+  /// the ego entered it) from that moment to the end of the follow-up [m/s^2], where the
+  /// scenario's traffic reports it (reacting traffic); NaN otherwise or without an entry.
+  double new_follower_braking = NAN;
   std::vector<StepRecord<M>> log;  ///< per step, when EpisodeOptions::record
 };
 
@@ -224,25 +232,13 @@ class EpisodeStepper {
   /// One control step. Throws hlmpc::invalid_argument before the first decision or after the end.
   void step() {
     detail::require(!done_, "step", ep_.steps, "the episode has ended");
+    if (following_up_) {
+      follow_up_step();
+      return;
+    }
     detail::require(ep_.decisions > 0, "decisions", 0, "the first step needs a decision");
-    const MpcProblem<Model>& problem = controller_.problem();
-    const double dt = problem.settings().dt;
-    in_.t = scenario_.time();
-    const Pose goal = scenario_.goal();
-    in_.x_goal = state_at<Model>(goal);
-    if (options_.moving_goal) {
-      in_.goal_velocity.setZero();
-      in_.goal_velocity(0) = goal.speed;  // Pose::speed is longitudinal
-    }
-    const State<Model> measured = in_.x0;
-    if (!in_flight_.empty()) predict_over_dead_time(goal.speed);
-    ControlStep<Model> step = controller_.control(in_);
-    in_.x0 = measured;
-    in_.t = scenario_.time();
-    if (!in_flight_.empty()) {
-      in_flight_[next_in_flight_] = step.u;
-      next_in_flight_ = (next_in_flight_ + 1) % in_flight_.size();
-    }
+    const double dt = controller_.problem().settings().dt;
+    const ControlStep<Model> step = command();
     ep_.solve_times.push_back(step.solve_time);
     ep_.statuses.push_back(step.status);
     ep_.inputs.push_back(step.u);
@@ -258,13 +254,7 @@ class EpisodeStepper {
       rec.contact = contact_;
       ep_.log.push_back(std::move(rec));
     }
-    State<Model> next;
-    if constexpr (StepsEgo<Sc, Model>) {
-      next = scenario_.move_ego(
-          in_.x0, [&](const State<Model>& world) { return plant_.step(world, step.u); });
-    } else {
-      next = plant_.step(in_.x0, step.u);
-    }
+    const State<Model> next = move(step.u);
     ++ep_.steps;
     if (!next.allFinite()) {
       // The plant itself produced a non-finite state: stop here rather than pass NaN on.
@@ -282,7 +272,14 @@ class EpisodeStepper {
       ep_.collision_speed_sq += in_.x0(3) * in_.x0(3);
     }
     merged_ = scenario_.merged(body(in_.x0));
-    if (merged_ || ep_.steps >= max_steps_) finish();
+    if (merged_ && options_.follow_up > 0) {
+      finish();
+      done_ = false;
+      following_up_ = true;
+      follow_up_end_ = scenario_.time() + options_.follow_up;
+    } else if (merged_ || ep_.steps >= max_steps_) {
+      finish();
+    }
   }
 
   /// The episode so far (complete once done()).
@@ -293,6 +290,62 @@ class EpisodeStepper {
  private:
   OrientedBox body(const State<Model>& x) const {
     return {x(0), x(1), x(2), options_.car_length, options_.car_width};
+  }
+
+  // This step's command: the MPC solved for the scene now (from the state predicted over the
+  // dead time, where the options ask for it), the command kept in flight.
+  ControlStep<Model> command() {
+    in_.t = scenario_.time();
+    const Pose goal = scenario_.goal();
+    in_.x_goal = state_at<Model>(goal);
+    if (options_.moving_goal) {
+      in_.goal_velocity.setZero();
+      in_.goal_velocity(0) = goal.speed;  // Pose::speed is longitudinal
+    }
+    const State<Model> measured = in_.x0;
+    if (!in_flight_.empty()) predict_over_dead_time(goal.speed);
+    ControlStep<Model> step = controller_.control(in_);
+    in_.x0 = measured;
+    in_.t = scenario_.time();
+    if (!in_flight_.empty()) {
+      in_flight_[next_in_flight_] = step.u;
+      next_in_flight_ = (next_in_flight_ + 1) % in_flight_.size();
+    }
+    return step;
+  }
+
+  // The ego's state one step on under `u`: the plant, in the scenario's world where it moves
+  // the ego itself.
+  State<Model> move(const Input<Model>& u) {
+    if constexpr (StepsEgo<Sc, Model>) {
+      return scenario_.move_ego(in_.x0,
+                                [&](const State<Model>& world) { return plant_.step(world, u); });
+    } else {
+      return plant_.step(in_.x0, u);
+    }
+  }
+
+  // A step after the merge: the closed loop goes on, nothing of it is counted in the episode.
+  void follow_up_step() {
+    const double dt = controller_.problem().settings().dt;
+    const ControlStep<Model> step = command();
+    const State<Model> next = move(step.u);
+    if constexpr (ReactsToEgo<Sc>) scenario_.observe_ego(body(in_.x0), in_.x0(3));
+    in_.u_prev = step.u;
+    scenario_.advance(dt);
+    if (!next.allFinite() || scenario_.time() >= follow_up_end_ - 1e-9) {
+      done_ = true;
+      report_others();
+      return;
+    }
+    in_.x0 = next;
+  }
+
+  // What the lane change cost the others, where the scenario reports it.
+  void report_others() {
+    if constexpr (requires { scenario_.new_follower_braking(); }) {
+      ep_.new_follower_braking = scenario_.new_follower_braking();
+    }
   }
 
   // What the car did over a step: its lateral and longitudinal accelerations.
@@ -329,6 +382,7 @@ class EpisodeStepper {
 
   void finish() {
     done_ = true;
+    report_others();
     ep_.duration = scenario_.time();
     ep_.final_state = in_.x0;
     ep_.merged = merged_;
@@ -350,6 +404,8 @@ class EpisodeStepper {
   bool contact_seen_ = false;
   bool merged_ = false;
   bool done_ = false;
+  bool following_up_ = false;  // after the merge, EpisodeOptions::follow_up
+  double follow_up_end_ = 0.0;
   Contact contact_ = Contact::none;
 };
 

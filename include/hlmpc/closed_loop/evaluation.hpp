@@ -65,6 +65,9 @@ struct TrialRecord {
   std::vector<double> lateral_accelerations;  ///< per step, |lateral acceleration| [m/s^2]
   std::vector<double> decelerations;          ///< per step, max(0, -dv_x/dt) [m/s^2]
   double hard_braking_time = 0.0;             ///< time spent braking harder than hard_braking [s]
+  /// What it cost the new follower: its strongest braking [m/s^2] (Episode::new_follower_braking;
+  /// NaN where there is none).
+  double new_follower_braking = NAN;
 };
 
 /// The deceleration above which a step counts as hard braking [m/s^2].
@@ -81,6 +84,7 @@ void record_motion(const Episode<M>& ep, double dt, TrialRecord& rec) {
     rec.decelerations.push_back(std::max(0.0, -a));
     if (-a > hard_braking) rec.hard_braking_time += dt;
   }
+  rec.new_follower_braking = ep.new_follower_braking;
 }
 
 /// Fills a trial's comfort record from the applied inputs of its episode (two-input models).
@@ -129,39 +133,25 @@ struct Evaluation {
     return trials.empty() ? NAN : s / trials.size();
   }
   /// q-quantile of the solve times of all steps of all trials [s].
-  double solve_time_quantile(double q) const {
-    std::vector<double> all;
-    for (const auto& t : trials) all.insert(all.end(), t.solve_times.begin(), t.solve_times.end());
-    return quantile(all, q);
-  }
+  double solve_time_quantile(double q) const { return step_quantile(&TrialRecord::solve_times, q); }
   /// q-quantile of the steering rates of all steps of all trials [rad/s] (NaN without any).
   double steering_rate_quantile(double q) const {
-    std::vector<double> all;
-    for (const auto& t : trials) {
-      all.insert(all.end(), t.steering_rates.begin(), t.steering_rates.end());
-    }
-    return quantile(all, q);
+    return step_quantile(&TrialRecord::steering_rates, q);
   }
   /// q-quantile of the jerks of all steps of all trials [m/s^3] (NaN without any).
-  double jerk_quantile(double q) const {
-    std::vector<double> all;
-    for (const auto& t : trials) all.insert(all.end(), t.jerks.begin(), t.jerks.end());
-    return quantile(all, q);
-  }
+  double jerk_quantile(double q) const { return step_quantile(&TrialRecord::jerks, q); }
   /// q-quantile of the ego's |lateral acceleration| over all steps of all trials [m/s^2].
   double lateral_acceleration_quantile(double q) const {
-    std::vector<double> all;
-    for (const auto& t : trials) {
-      all.insert(all.end(), t.lateral_accelerations.begin(), t.lateral_accelerations.end());
-    }
-    return quantile(all, q);
+    return step_quantile(&TrialRecord::lateral_accelerations, q);
   }
   /// q-quantile of the ego's deceleration over all steps of all trials [m/s^2].
   double deceleration_quantile(double q) const {
+    return step_quantile(&TrialRecord::decelerations, q);
+  }
+  /// q-quantile of a per-step record over all steps of all trials (NaN without any).
+  double step_quantile(std::vector<double> TrialRecord::*per_step, double q) const {
     std::vector<double> all;
-    for (const auto& t : trials) {
-      all.insert(all.end(), t.decelerations.begin(), t.decelerations.end());
-    }
+    for (const auto& t : trials) all.insert(all.end(), (t.*per_step).begin(), (t.*per_step).end());
     return quantile(all, q);
   }
   /// Mean time per trial spent braking harder than hard_braking [s].
@@ -177,6 +167,23 @@ struct Evaluation {
       if (t.outcome == Outcome::success) all.push_back(t.duration);
     }
     return quantile(all, q);
+  }
+  /// The new followers' strongest braking over the trials that have one [m/s^2].
+  std::vector<double> new_follower_brakings() const {
+    std::vector<double> all;
+    for (const auto& t : trials) {
+      if (std::isfinite(t.new_follower_braking)) all.push_back(t.new_follower_braking);
+    }
+    return all;
+  }
+  /// The share of the trials with a new follower whose follower braked harder than `limit`
+  /// [m/s^2] (NaN without any).
+  double new_follower_share_above(double limit) const {
+    const auto all = new_follower_brakings();
+    if (all.empty()) return NAN;
+    return static_cast<double>(
+               std::count_if(all.begin(), all.end(), [limit](double b) { return b > limit; })) /
+           all.size();
   }
   /// Bound-to-bound steering reversals over all trials.
   long steering_reversals() const {

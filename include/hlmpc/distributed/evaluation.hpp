@@ -33,6 +33,7 @@ inline void put_trial(ByteWriter& w, const TrialRecord& t) {
   w.put(t.lateral_accelerations);
   w.put(t.decelerations);
   w.put(t.hard_braking_time);
+  w.put(t.new_follower_braking);
 }
 
 inline TrialRecord get_trial(ByteReader& r) {
@@ -56,6 +57,7 @@ inline TrialRecord get_trial(ByteReader& r) {
   t.lateral_accelerations = r.doubles();
   t.decelerations = r.doubles();
   t.hard_braking_time = r.get<double>();
+  t.new_follower_braking = r.get<double>();
   return t;
 }
 }  // namespace detail

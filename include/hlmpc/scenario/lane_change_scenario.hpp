@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -240,6 +241,17 @@ class LaneChangeScenario {
     ego_.in_lane = ego.lateral_extent()(1) > lane_line + s_.reactive.lane_overlap;
     ego_.intends = ego.y - lane_y(0) >= s_.reactive.intention_offset;
     ego_seen_ = true;
+    if (ego_.in_lane && !new_follower_) {
+      const std::size_t k = middle_.first_behind(ego_.rear);
+      if (k < middle_.size()) new_follower_ = k;
+    }
+  }
+
+  /// The strongest braking [m/s^2] of the new follower (the car behind the ego in the target
+  /// lane when the ego entered it) since then, while the ego was its leader (the braking the ego
+  /// imposed on it, MOBIL's measure); NaN before the ego entered or with the paper's traffic.
+  double new_follower_braking() const {
+    return new_follower_ ? std::max(0.0, -new_follower_lowest_acceleration_) : NAN;
   }
 
   /// Moves the traffic forward by dt [s].
@@ -247,6 +259,10 @@ class LaneChangeScenario {
     detail::require(std::isfinite(dt) && dt > 0, "dt", dt, "must be positive");
     if (s_.traffic == TrafficModel::reactive) {
       middle_.advance(dt, flow_.value(), ego_seen_ ? &ego_ : nullptr);
+      if (new_follower_ && middle_.ego_follower() == *new_follower_) {
+        new_follower_lowest_acceleration_ =
+            std::min(new_follower_lowest_acceleration_, middle_.ego_follower_acceleration());
+      }
     }
     chance_x_ += flow_.value() * dt;
     upper_origin_ += upper_flow_.value() * dt;
@@ -311,7 +327,7 @@ class LaneChangeScenario {
     std::vector<DriverType> types(n);
     for (auto& t : types) {
       const double u = drivers.uniform() * total;
-      t = u < mix[0] ? DriverType::yielding
+      t = u < mix[0]            ? DriverType::yielding
           : u < mix[0] + mix[1] ? DriverType::ignoring
                                 : DriverType::closing;
     }
@@ -379,10 +395,12 @@ class LaneChangeScenario {
   std::vector<Obstacle> obstacles_;  // middle lane (behind, ahead), upper lane, front, dead end
   std::size_t front_index_ = 0;
   std::vector<double> lane_lines_;
-  ReactiveLane middle_;           // TrafficModel::reactive: the middle lane's drivers
+  ReactiveLane middle_;             // TrafficModel::reactive: the middle lane's drivers
   std::vector<std::size_t> order_;  // their obstacle indices, rearmost first
-  ReactiveLane::Ego ego_;         // what they saw of the ego
+  ReactiveLane::Ego ego_;           // what they saw of the ego
   bool ego_seen_ = false;
+  std::optional<std::size_t> new_follower_;      // its index in middle_, once the ego entered
+  double new_follower_lowest_acceleration_ = 0;  // since then [m/s^2]
 };
 
 }  // namespace hlmpc

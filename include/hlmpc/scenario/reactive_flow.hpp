@@ -134,8 +134,7 @@ struct ReactiveFlowSettings {
     detail::require(std::isfinite(lane_overlap) && lane_overlap >= 0, "traffic.lane_overlap",
                     lane_overlap, "must be finite and non-negative");
     detail::require(std::isfinite(emergency_deceleration) && emergency_deceleration > 0,
-                    "traffic.emergency_deceleration", emergency_deceleration,
-                    "must be positive");
+                    "traffic.emergency_deceleration", emergency_deceleration, "must be positive");
   }
 };
 
@@ -148,14 +147,24 @@ inline double desired_gap(const DriverParams& p, double speed, double closing) {
 
 /// The IIDM's acceleration [m/s^2] of a driver at `speed` wanting `desired_speed`, with a
 /// leader `gap` ahead (bumper to bumper; infinity: none) closing at `closing` (own speed minus
-/// the leader's). At its desired speed and at least its desired gap a driver keeps its speed.
+/// the leader's). At its desired speed and at least its desired gap a driver keeps its speed;
+/// above its desired speed it slows at most at its comfortable deceleration (Treiber and
+/// Kesting, Traffic Flow Dynamics, 11.3.7).
 inline double iidm_acceleration(const DriverParams& p, double speed, double desired_speed,
                                 double gap, double closing) {
-  const double free = desired_speed > 0
-                          ? p.acceleration * (1.0 - std::pow(speed / desired_speed, p.exponent))
-                          : -p.deceleration;
+  const bool faster = speed > desired_speed;
+  double free = 0.0;
+  if (desired_speed <= 0) {
+    free = faster ? -p.deceleration : 0.0;
+  } else if (faster) {
+    free = -p.deceleration *
+           (1.0 - std::pow(desired_speed / speed, p.acceleration * p.exponent / p.deceleration));
+  } else {
+    free = p.acceleration * (1.0 - std::pow(speed / desired_speed, p.exponent));
+  }
   if (!std::isfinite(gap)) return free;
   const double z = desired_gap(p, speed, closing) / std::max(gap, 1e-3);
+  if (faster) return z >= 1.0 ? free + p.acceleration * (1.0 - z * z) : free;
   if (z >= 1.0) return p.acceleration * (1.0 - z * z);
   if (free <= 0.0) return free;
   return free * (1.0 - std::pow(z, 2.0 * p.acceleration / free));
@@ -178,8 +187,9 @@ inline double driver_acceleration(const DriverParams& p, double speed, double de
 }
 
 /// One lane of reacting cars, rearmost first, each with its type: positions (centres) and
-/// speeds, advanced by the ACC model (driver_acceleration) on their leaders. The ego, when given, is a leader of the car
-/// behind it once it is in the lane, and of a yielding driver behind it from its intention on.
+/// speeds, advanced by the ACC model (driver_acceleration) on their leaders. The ego, when given,
+/// is a leader of the car behind it once it is in the lane, and of a yielding driver behind it from
+/// its intention on.
 class ReactiveLane {
  public:
   /// What the lane knows of the ego at a step.
@@ -205,6 +215,21 @@ class ReactiveLane {
   double speed(std::size_t i) const { return v_[i]; }
   DriverType type(std::size_t i) const { return types_[i]; }
 
+  /// The car that followed the ego (the ego was its leader) in the last advance(), and its
+  /// acceleration then [m/s^2]; size() when none did.
+  std::size_t ego_follower() const { return ego_follower_; }
+  double ego_follower_acceleration() const { return ego_follower_acceleration_; }
+
+  /// The first car whose front is behind `rear` (the would-be follower of a car whose rear is
+  /// there), or size() when there is none.
+  std::size_t first_behind(double rear) const {
+    std::size_t found = x_.size();
+    for (std::size_t i = 0; i < x_.size(); ++i) {
+      if (front(i) <= rear) found = i;
+    }
+    return found;
+  }
+
   /// One step of dt: every car's acceleration from its leader (the car ahead, or the ego where
   /// the rules make the ego its leader) and the lane's desired speed `flow_speed`; the frontmost
   /// car has a free road. Speeds never go negative, and no car drives into its leader.
@@ -212,11 +237,12 @@ class ReactiveLane {
     const std::size_t n = x_.size();
     next_x_.resize(n);
     next_v_.resize(n);
-    const std::size_t behind_ego = ego ? first_behind(*ego) : n;
+    const std::size_t behind_ego = ego ? first_behind(ego->rear) : n;
+    ego_follower_ = n;
     for (std::size_t i = 0; i < n; ++i) {
       const DriverParams& p = s_.of(types_[i]);
-      double leader_rear = i + 1 < n ? x_[i + 1] - 0.5 * length_
-                                     : std::numeric_limits<double>::infinity();
+      double leader_rear =
+          i + 1 < n ? x_[i + 1] - 0.5 * length_ : std::numeric_limits<double>::infinity();
       double leader_speed = i + 1 < n ? v_[i + 1] : flow_speed;
       double desired = flow_speed;
       if (i == behind_ego && ego->rear < leader_rear) {
@@ -224,6 +250,7 @@ class ReactiveLane {
         if (ego->in_lane || (intends && types_[i] == DriverType::yielding)) {
           leader_rear = ego->rear;
           leader_speed = ego->speed;
+          ego_follower_ = i;
         } else if (intends && types_[i] == DriverType::closing) {
           desired = flow_speed + s_.closing_speed_gain;
         }
@@ -238,6 +265,7 @@ class ReactiveLane {
         v = std::min(v, std::max(0.0, 2.0 * reach / dt - v_[i]));
       }
       next_v_[i] = v;
+      if (i == ego_follower_) ego_follower_acceleration_ = (v - v_[i]) / dt;
       next_x_[i] = x_[i] + 0.5 * (v_[i] + v) * dt;
     }
     x_.swap(next_x_);
@@ -246,19 +274,13 @@ class ReactiveLane {
 
  private:
   double front(std::size_t i) const { return x_[i] + 0.5 * length_; }
-  // The first car whose front is behind the ego's rear (the ego's would-be follower), or size().
-  std::size_t first_behind(const Ego& ego) const {
-    std::size_t found = x_.size();
-    for (std::size_t i = 0; i < x_.size(); ++i) {
-      if (front(i) <= ego.rear) found = i;
-    }
-    return found;
-  }
 
   ReactiveFlowSettings s_;
   double length_ = 4.0;
   std::vector<double> x_, v_, next_x_, next_v_;
   std::vector<DriverType> types_;
+  std::size_t ego_follower_ = 0;
+  double ego_follower_acceleration_ = 0.0;
 };
 
 }  // namespace hlmpc
