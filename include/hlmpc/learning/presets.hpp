@@ -47,8 +47,8 @@ struct LearnerPreset {
   /// (EpisodeOptions::moving_goal, docs/mpc.md), Adam 1e-3 x 0.96 every 10 updates, the
   /// relative output map, 20 / 60 / 120 updates (200 for MPC-RL), one decision per episode.
   /// `schedule = DecisionSchedule::every(1.0)` (`hlmpc-train --decision-period 1`) re-decides
-  /// every second; it did not beat deciding once over three training seeds (docs/experiments/results-log.md),
-  /// so it is not the default.
+  /// every second; it did not beat deciding once over three training seeds
+  /// (docs/experiments/results-log.md), so it is not the default.
   static LearnerPreset hlmpc_default() {
     AdamSettings adam;
     adam.learning_rate = 1e-3;

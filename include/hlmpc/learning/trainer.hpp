@@ -80,7 +80,8 @@ constexpr NameTable<RedecisionEstimator, 4> name_table(std::type_identity<Redeci
 }
 
 /// Options of the trainer. The defaults are the paper's update (`paper()`); `hlmpc_default()` is
-/// the stronger learner that hlmpc-train uses by default (docs/learning.md, docs/experiments/results-log.md).
+/// the stronger learner that hlmpc-train uses by default (docs/learning.md,
+/// docs/experiments/results-log.md).
 struct TrainerOptions {
   std::uint64_t seed = 1;  ///< names every scenario and perturbation of the run
   int threads = 0;         ///< rollout threads; 0: one per hardware thread
