@@ -194,10 +194,11 @@ class ReactiveLane {
  public:
   /// What the lane knows of the ego at a step.
   struct Ego {
-    double rear = 0.0, front = 0.0;  ///< its longitudinal extent [m]
-    double speed = 0.0;              ///< [m/s]
-    bool in_lane = false;            ///< its body overlaps the lane
-    bool intends = false;            ///< it shows its intention to enter the lane
+    double rear = 0.0;     ///< its rear bumper [m]
+    double front = 0.0;    ///< its front bumper [m]
+    double speed = 0.0;    ///< [m/s]
+    bool in_lane = false;  ///< its body overlaps the lane
+    bool intends = false;  ///< it shows its intention to enter the lane
   };
 
   ReactiveLane() = default;
@@ -210,14 +211,19 @@ class ReactiveLane {
         v_(std::move(speeds)),
         types_(std::move(types)) {}
 
+  /// The number of cars.
   std::size_t size() const { return x_.size(); }
+  /// The centre of car i (rearmost first) [m].
   double position(std::size_t i) const { return x_[i]; }
+  /// The speed of car i [m/s].
   double speed(std::size_t i) const { return v_[i]; }
+  /// The driver type of car i.
   DriverType type(std::size_t i) const { return types_[i]; }
 
-  /// The car that followed the ego (the ego was its leader) in the last advance(), and its
-  /// acceleration then [m/s^2]; size() when none did.
+  /// The car that followed the ego (the ego was its leader) in the last advance(); size() when
+  /// none did.
   std::size_t ego_follower() const { return ego_follower_; }
+  /// That car's acceleration in the last advance() [m/s^2].
   double ego_follower_acceleration() const { return ego_follower_acceleration_; }
 
   /// The first car whose front is behind `rear` (the would-be follower of a car whose rear is
