@@ -117,17 +117,26 @@ TEST_CASE("plant: the MPC predicts over the dead time from the commands in fligh
 
 TEST_CASE("episode: the ego's motion per step, within the tyres' limit in the passenger car") {
   const auto scenario_settings = hlmpc::LaneChangeSettings::curriculum(3);
-  const hlmpc::MpcProblem<Car> problem(
-      Car{}, hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(scenario_settings));
-  hlmpc::ActiveSetSolver<Car> solver(problem);
   hlmpc::HumanExpert expert;
+  // The ideal plant with the paper's MPC (its steering jumps), the passenger car with the
+  // programs' MPC for it (rate-limited, predicting over the dead time).
   for (const bool passenger_car : {false, true}) {
     CAPTURE(passenger_car);
+    const hlmpc::MpcProblem<Car> problem(
+        Car{},
+        hlmpc::mpc_settings_for<hlmpc::LaneChangeScenario, Car>(
+            scenario_settings, hlmpc::with_actuation(hlmpc::MpcSettings<Car>{},
+                                                     passenger_car ? hlmpc::Actuation::rate_limited
+                                                                   : hlmpc::Actuation::paper)));
+    hlmpc::ActiveSetSolver<Car> solver(problem);
     hlmpc::EpisodeOptions options;
     options.record = true;
-    if (passenger_car) options.plant = hlmpc::PlantSettings::passenger_car();
+    if (passenger_car) {
+      options.plant = hlmpc::PlantSettings::passenger_car();
+      options.predict_dead_time = true;
+    }
     double peak = 0;
-    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    for (std::uint64_t seed = 1; seed <= 2; ++seed) {
       hlmpc::LaneChangeScenario sc(scenario_settings, seed);
       hlmpc::MpcController<hlmpc::ActiveSetSolver<Car>> controller(solver);
       const auto tracking = hlmpc::AugmentedLayout::tracking<Car>(

@@ -97,17 +97,18 @@ TEST_CASE("reacting flow: the flow alone never collides (200 seeded trials per c
     for (std::uint64_t seed = 1; seed <= 200; ++seed) {
       hlmpc::LaneChangeScenario sc(settings, seed);
       for (int k = 0; k < 150; ++k) {
+        // The lane's cars from the rearmost to the frontmost: each must end before the next
+        // begins (so the order holds too, and no two cars overlap).
         const auto obstacles = sc.obstacles();
-        const int middle = settings.cars_behind + settings.cars_ahead;
-        for (int i = 0; i < middle; ++i) {
-          for (int j = 0; j < i; ++j) {
-            const auto a = obstacles[i].body.longitudinal_extent();
-            const auto b = obstacles[j].body.longitudinal_extent();
-            const bool apart = a(1) <= b(0) || b(1) <= a(0);
-            if (!apart) {
-              FAIL_CHECK("cars " << i << " and " << j << " overlap, seed " << seed
-                                 << ", curriculum " << curriculum << ", step " << k);
-            }
+        std::vector<int> lane;
+        for (int i = settings.cars_behind - 1; i >= 0; --i) lane.push_back(i);
+        for (int i = 0; i < settings.cars_ahead; ++i) lane.push_back(settings.cars_behind + i);
+        for (std::size_t j = 1; j < lane.size(); ++j) {
+          const auto rear = obstacles[lane[j - 1]].body.longitudinal_extent();
+          const auto front = obstacles[lane[j]].body.longitudinal_extent();
+          if (rear(1) > front(0)) {
+            FAIL_CHECK("cars " << lane[j - 1] << " and " << lane[j] << " overlap, seed " << seed
+                               << ", curriculum " << curriculum << ", step " << k);
           }
         }
         sc.advance(0.1);
