@@ -273,8 +273,7 @@ class EpisodeStepper {
     }
     merged_ = scenario_.merged(body(in_.x0));
     if (merged_ && options_.follow_up > 0) {
-      finish();
-      done_ = false;
+      record_end();  // the episode ends here; the closed loop goes on for the others' sake
       following_up_ = true;
       follow_up_end_ = scenario_.time() + options_.follow_up;
     } else if (merged_ || ep_.steps >= max_steps_) {
@@ -381,8 +380,13 @@ class EpisodeStepper {
   }
 
   void finish() {
+    record_end();
     done_ = true;
     report_others();
+  }
+
+  // The episode's end: its time, the ego's state and the outcome.
+  void record_end() {
     ep_.duration = scenario_.time();
     ep_.final_state = in_.x0;
     ep_.merged = merged_;
